@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Runs every test of distray: rustfmt check, clippy with -D warnings, then the unit and
+# integration tests in release mode. Installs what it needs when it is missing:
+#   - the rustfmt and clippy components (rustup);
+#   - OpenMPI and libclang (apt-get), which the `mpi` cargo feature builds against.
+# Usage: scripts/test.sh            (from anywhere; it works in the repository root)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+log() { printf '\n== %s\n' "$*" >&2; }
+
+ensure_apt() {
+  local missing=()
+  command -v mpirun >/dev/null 2>&1 || missing+=(openmpi-bin)
+  [ -e /usr/include/x86_64-linux-gnu/mpi.h ] || [ -e /usr/lib/x86_64-linux-gnu/openmpi/include/mpi.h ] || missing+=(libopenmpi-dev)
+  ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1 || missing+=(libclang-dev)
+  if [ ${#missing[@]} -gt 0 ]; then
+    log "installing ${missing[*]}"
+    local sudo=""
+    [ "$(id -u)" -eq 0 ] || sudo="sudo"
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  fi
+}
+
+ensure_rust_components() {
+  cargo fmt --version >/dev/null 2>&1 || rustup component add rustfmt
+  cargo clippy --version >/dev/null 2>&1 || rustup component add clippy
+}
+
+ensure_rust_components
+ensure_apt
+
+log "cargo fmt --check"
+cargo fmt --all -- --check
+
+log "cargo clippy --all-targets -- -D warnings"
+cargo clippy --release --all-targets -- -D warnings
+
+log "cargo test --release"
+cargo test --release
+
+log "all tests passed"

@@ -1,0 +1,67 @@
+//! The command-line front end. `main` parses flags with clap and reports errors on stderr with
+//! a non-zero exit; no input makes it panic.
+mod bench_rays;
+mod diff;
+mod info;
+mod render;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// distray: a distributed, physically based ray tracer.
+#[derive(Parser, Debug)]
+#[command(name = "distray", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Render a scene to PNG or EXR.
+    Render(render::RenderArgs),
+    /// Print what a scene contains and what it uses.
+    Info {
+        scene: PathBuf,
+        /// Camera file (overrides the scene's default camera).
+        #[arg(long)]
+        camera: Option<PathBuf>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Compare two images: RMSE, relMSE (eps 1e-2, relative to B), max abs diff, NaN/Inf
+    /// counts, and whether the files are bit-identical.
+    Diff {
+        a: PathBuf,
+        b: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Trace a file of rays against a mesh and report BVH build time and rays/s.
+    #[command(hide = true)]
+    BenchRays(bench_rays::BenchRaysArgs),
+}
+
+/// Runs the CLI and turns every error into a message and exit code 1.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(a) => render::run(a),
+        Command::Info {
+            scene,
+            camera,
+            json,
+        } => info::run(&scene, camera.as_deref(), json),
+        Command::Diff { a, b, json } => diff::run(&a, &b, json),
+        Command::BenchRays(a) => bench_rays::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("distray: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,151 @@
+//! A triangle mesh with its own CWBVH: the bottom level of the two-level BVH.
+//!
+//! Triangle vertices are stored a second time in BVH leaf order, so the hot loop reads them
+//! contiguously; `order` maps a leaf slot back to the file's triangle index for attributes.
+use super::triangle::{TriHit, WatertightRay};
+use crate::mesh::MeshData;
+use glam::{Vec2, Vec3, Vec3A};
+use obvhs::aabb::Aabb;
+use obvhs::cwbvh::CwBvh;
+
+/// A mesh ready for tracing, shared by all its instances.
+pub struct Mesh {
+    pub data: MeshData,
+    /// Triangle vertices in BVH order.
+    tris: Vec<[Vec3A; 3]>,
+    /// BVH slot -> triangle index in `data.triangles`.
+    order: Vec<u32>,
+    bvh: CwBvh,
+    pub bounds: Aabb,
+    /// Seconds spent building the BVH.
+    pub build_seconds: f64,
+}
+
+/// Where a ray hit a mesh: triangle index (in file order) and barycentrics of vertices 1, 2.
+#[derive(Clone, Copy, Debug)]
+pub struct MeshHit {
+    pub tri: u32,
+    pub t: f32,
+    pub b1: f32,
+    pub b2: f32,
+}
+
+impl Mesh {
+    /// Builds the BVH of `data`. Triangles with zero area are kept out of it.
+    pub fn new(data: MeshData) -> Self {
+        let start = std::time::Instant::now();
+        let mut prims = Vec::with_capacity(data.triangles.len());
+        let mut ids = Vec::with_capacity(data.triangles.len());
+        for (i, t) in data.triangles.iter().enumerate() {
+            let v = t.map(|k| Vec3A::from(data.positions[k as usize]));
+            if (v[1] - v[0]).cross(v[2] - v[0]).length_squared() > 0.0 {
+                prims.push(obvhs::triangle::Triangle {
+                    v0: v[0],
+                    v1: v[1],
+                    v2: v[2],
+                });
+                ids.push(i as u32);
+            }
+        }
+        let (bvh, tris, order, bounds) = if prims.is_empty() {
+            (CwBvh::default(), Vec::new(), Vec::new(), Aabb::empty())
+        } else {
+            let bvh = obvhs::cwbvh::builder::build_cwbvh_from_tris(
+                &prims,
+                obvhs::BvhBuildParams::medium_build(),
+                &mut std::time::Duration::default(),
+            );
+            let order: Vec<u32> = bvh
+                .primitive_indices
+                .iter()
+                .map(|&p| ids[p as usize])
+                .collect();
+            let tris = bvh
+                .primitive_indices
+                .iter()
+                .map(|&p| {
+                    let t = &prims[p as usize];
+                    [t.v0, t.v1, t.v2]
+                })
+                .collect();
+            let bounds = bvh.total_aabb;
+            (bvh, tris, order, bounds)
+        };
+        Mesh {
+            data,
+            tris,
+            order,
+            bvh,
+            bounds,
+            build_seconds: start.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// Number of triangles in the BVH.
+    pub fn triangle_count(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// Closest hit with `0 < t < tmax`, in the mesh's own space.
+    #[inline]
+    pub fn intersect(&self, o: Vec3A, d: Vec3A, tmax: f32) -> Option<MeshHit> {
+        if self.tris.is_empty() {
+            return None;
+        }
+        let wr = WatertightRay::new(o, d);
+        let mut best: Option<(u32, TriHit)> = None;
+        let ray = obvhs::ray::Ray::new(o, d, 0.0, tmax);
+        let mut hit = obvhs::ray::RayHit::none();
+        self.bvh.ray_traverse(ray, &mut hit, |r, id| {
+            match wr.intersect(&self.tris[id], r.tmax) {
+                Some(h) => {
+                    best = Some((id as u32, h));
+                    h.t
+                }
+                None => f32::INFINITY,
+            }
+        });
+        best.map(|(slot, h)| MeshHit {
+            tri: self.order[slot as usize],
+            t: h.t,
+            b1: h.b1,
+            b2: h.b2,
+        })
+    }
+
+    /// True when anything lies in `(0, tmax)`.
+    #[inline]
+    pub fn occluded(&self, o: Vec3A, d: Vec3A, tmax: f32) -> bool {
+        if self.tris.is_empty() {
+            return false;
+        }
+        let wr = WatertightRay::new(o, d);
+        let ray = obvhs::ray::Ray::new(o, d, 0.0, tmax);
+        !self.bvh.ray_traverse_miss(ray, |r, id| {
+            wr.intersect(&self.tris[id], r.tmax)
+                .map_or(f32::INFINITY, |h| h.t)
+        })
+    }
+
+    /// Object-space position, geometric normal (unnormalised, from the winding), shading
+    /// normal (if the file has normals) and UV of a hit.
+    pub fn attributes(&self, h: &MeshHit) -> (Vec3, Vec3, Option<Vec3>, Vec2) {
+        let idx = self.data.triangles[h.tri as usize];
+        let b0 = 1.0 - h.b1 - h.b2;
+        let p = idx.map(|k| self.data.positions[k as usize]);
+        let pos = p[0] * b0 + p[1] * h.b1 + p[2] * h.b2;
+        let ng = (p[1] - p[0]).cross(p[2] - p[0]);
+        let ns = self.data.normals.as_ref().map(|n| {
+            let v = idx.map(|k| n[k as usize]);
+            v[0] * b0 + v[1] * h.b1 + v[2] * h.b2
+        });
+        let uv = match &self.data.uvs {
+            Some(uv) => {
+                let v = idx.map(|k| uv[k as usize]);
+                v[0] * b0 + v[1] * h.b1 + v[2] * h.b2
+            }
+            None => Vec2::new(h.b1, h.b2),
+        };
+        (pos, ng, ns, uv)
+    }
+}

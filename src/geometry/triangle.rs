@@ -1,0 +1,163 @@
+//! The watertight ray–triangle test of Woop, Benthin & Wald (JCGT 2013), in the form pbrt-v4
+//! uses: the ray is made the +z axis by a permutation and a shear computed once per ray, and
+//! the three edge functions are evaluated in 2D. Edges shared by two triangles are never
+//! missed by both; when an edge function is exactly zero it is recomputed in f64.
+use glam::Vec3A;
+
+/// Per-ray precomputation: the permutation and shear.
+#[derive(Clone, Copy, Debug)]
+pub struct WatertightRay {
+    o: Vec3A,
+    k: [usize; 3],
+    s: [f32; 3],
+}
+
+/// A triangle hit: the parameter and the barycentric weights of vertices 1 and 2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriHit {
+    pub t: f32,
+    pub b1: f32,
+    pub b2: f32,
+}
+
+impl WatertightRay {
+    pub fn new(o: Vec3A, d: Vec3A) -> Self {
+        let a = d.abs();
+        let kz = if a.x > a.y {
+            if a.x > a.z { 0 } else { 2 }
+        } else if a.y > a.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let sz = 1.0 / d[kz];
+        WatertightRay {
+            o,
+            k: [kx, ky, kz],
+            s: [-d[kx] * sz, -d[ky] * sz, sz],
+        }
+    }
+
+    /// Intersects the triangle `v`, accepting hits with `0 < t < tmax`.
+    #[inline]
+    pub fn intersect(&self, v: &[Vec3A; 3], tmax: f32) -> Option<TriHit> {
+        let [kx, ky, kz] = self.k;
+        let [sx, sy, sz] = self.s;
+        let p0 = v[0] - self.o;
+        let p1 = v[1] - self.o;
+        let p2 = v[2] - self.o;
+        let (p0z, p1z, p2z) = (p0[kz], p1[kz], p2[kz]);
+        let (p0x, p0y) = (p0[kx] + sx * p0z, p0[ky] + sy * p0z);
+        let (p1x, p1y) = (p1[kx] + sx * p1z, p1[ky] + sy * p1z);
+        let (p2x, p2y) = (p2[kx] + sx * p2z, p2[ky] + sy * p2z);
+        let mut e0 = p1x * p2y - p1y * p2x;
+        let mut e1 = p2x * p0y - p2y * p0x;
+        let mut e2 = p0x * p1y - p0y * p1x;
+        if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+            let f =
+                |a: f32, b: f32, c: f32, d: f32| (a as f64 * b as f64 - c as f64 * d as f64) as f32;
+            e0 = f(p1x, p2y, p1y, p2x);
+            e1 = f(p2x, p0y, p2y, p0x);
+            e2 = f(p0x, p1y, p0y, p1x);
+        }
+        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+            return None;
+        }
+        let det = e0 + e1 + e2;
+        if det == 0.0 {
+            return None;
+        }
+        let t_scaled = (e0 * p0z + e1 * p1z + e2 * p2z) * sz;
+        if det < 0.0 && (t_scaled >= 0.0 || t_scaled < tmax * det) {
+            return None;
+        }
+        if det > 0.0 && (t_scaled <= 0.0 || t_scaled > tmax * det) {
+            return None;
+        }
+        let inv = 1.0 / det;
+        let t = t_scaled * inv;
+        if !(t > 0.0 && t < tmax) {
+            return None;
+        }
+        Some(TriHit {
+            t,
+            b1: e1 * inv,
+            b2: e2 * inv,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::vec3a;
+
+    #[test]
+    fn hits_the_interior_with_correct_barycentrics() {
+        let tri = [
+            vec3a(0.0, 0.0, 0.0),
+            vec3a(1.0, 0.0, 0.0),
+            vec3a(0.0, 1.0, 0.0),
+        ];
+        let r = WatertightRay::new(vec3a(0.25, 0.5, 2.0), vec3a(0.0, 0.0, -1.0));
+        let h = r.intersect(&tri, f32::INFINITY).unwrap();
+        assert!((h.t - 2.0).abs() < 1e-6);
+        assert!((h.b1 - 0.25).abs() < 1e-6 && (h.b2 - 0.5).abs() < 1e-6);
+        assert!(r.intersect(&tri, 1.5).is_none(), "tmax is respected");
+        let behind = WatertightRay::new(vec3a(0.25, 0.5, -2.0), vec3a(0.0, 0.0, -1.0));
+        assert!(behind.intersect(&tri, f32::INFINITY).is_none());
+        let outside = WatertightRay::new(vec3a(0.75, 0.75, 2.0), vec3a(0.0, 0.0, -1.0));
+        assert!(outside.intersect(&tri, f32::INFINITY).is_none());
+    }
+
+    #[test]
+    fn rays_through_a_shared_edge_hit_exactly_one_or_both_never_neither() {
+        // Two triangles sharing the diagonal of a unit square, hit by rays aimed exactly at
+        // points along the diagonal from many directions.
+        let a = [
+            vec3a(0.0, 0.0, 0.0),
+            vec3a(1.0, 0.0, 0.0),
+            vec3a(1.0, 1.0, 0.0),
+        ];
+        let b = [
+            vec3a(0.0, 0.0, 0.0),
+            vec3a(1.0, 1.0, 0.0),
+            vec3a(0.0, 1.0, 0.0),
+        ];
+        let mut s = 12345u32;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            s as f32 / u32::MAX as f32
+        };
+        for _ in 0..20_000 {
+            let t = next();
+            let target = vec3a(t, t, 0.0);
+            let o = vec3a(next() * 4.0 - 2.0, next() * 4.0 - 2.0, 1.0 + next() * 3.0);
+            let r = WatertightRay::new(o, target - o);
+            let hit = r.intersect(&a, f32::INFINITY).is_some()
+                || r.intersect(&b, f32::INFINITY).is_some();
+            assert!(
+                hit,
+                "a ray through the shared edge at {target} from {o} leaked"
+            );
+        }
+    }
+
+    #[test]
+    fn degenerate_triangles_are_missed_not_nan() {
+        let tri = [
+            vec3a(0.0, 0.0, 0.0),
+            vec3a(1.0, 1.0, 0.0),
+            vec3a(2.0, 2.0, 0.0),
+        ];
+        let r = WatertightRay::new(vec3a(0.5, 0.5, 1.0), vec3a(0.0, 0.0, -1.0));
+        assert!(r.intersect(&tri, f32::INFINITY).is_none());
+    }
+}

@@ -1,0 +1,120 @@
+//! The unit path tracer: next-event estimation of every light, combined with BSDF sampling by
+//! multiple importance sampling (power heuristic) for area lights, and Russian roulette from
+//! depth 5. `max_depth` counts path segments as Mitsuba 3 does.
+use super::Counters;
+use super::direct::{emitted, sides_agree, unoccluded};
+use crate::geometry::Ray;
+use crate::light::Light;
+use crate::math::Rgb;
+use crate::math::frame::Frame;
+use crate::math::offset::spawn_origin;
+use crate::math::rng::SampleRng;
+use crate::math::sampling::power_heuristic;
+use crate::scene::Scene;
+
+/// Russian roulette starts once a path has this many segments (Mitsuba 3's `rr_depth`).
+pub const RR_DEPTH: u32 = 5;
+
+/// Radiance along `ray` by path tracing.
+pub fn radiance(
+    scene: &Scene,
+    mut ray: Ray,
+    max_depth: u32,
+    rng: &mut SampleRng,
+    counters: &mut Counters,
+) -> Rgb {
+    let mut l = Rgb::ZERO;
+    let mut beta = Rgb::ONE;
+    let mut depth = 0u32;
+    let mut prev_pdf = 0.0f32;
+    let mut prev_delta = true;
+    while depth < max_depth {
+        counters.rays += 1;
+        let Some(hit) = scene.intersect(&ray) else {
+            if let Some(env) = scene.environment {
+                l += beta * env;
+            }
+            break;
+        };
+        depth += 1;
+        let wo_world = -glam::Vec3::from(ray.d);
+        if let Some((li, le)) = emitted(scene, &hit, wo_world)
+            && le != Rgb::ZERO
+        {
+            let w = if prev_delta {
+                1.0
+            } else {
+                let Light::Area(area) = &scene.lights[li as usize] else {
+                    unreachable!()
+                };
+                let pick = scene
+                    .light_pick
+                    .as_ref()
+                    .map_or(0.0, |p| p.pmf(li as usize));
+                power_heuristic(prev_pdf, pick * area.pdf(hit.t, hit.ng.dot(wo_world)))
+            };
+            l += beta * le * w;
+        }
+        if depth >= max_depth {
+            break;
+        }
+        let mat = scene.material(hit.object);
+        let frame = Frame::from_normal(hit.ns);
+        let wo = frame.to_local(wo_world);
+
+        // Next-event estimation.
+        if !mat.is_delta()
+            && let Some(pick) = &scene.light_pick
+        {
+            let (li, pmf, _) = pick.sample(rng.uniform());
+            let u = rng.uniform2();
+            let light = &scene.lights[li];
+            if let Some(ls) = light.sample(hit.p, u) {
+                let wi = frame.to_local(ls.wi);
+                let f = mat.eval(wo, wi);
+                if f != Rgb::ZERO && sides_agree(hit.ng, wo_world, ls.wi, wo.z, wi.z) {
+                    counters.rays += 1;
+                    if unoccluded(scene, &hit, &ls) {
+                        let pdf = ls.pdf * pmf;
+                        let w = if ls.delta {
+                            1.0
+                        } else {
+                            power_heuristic(pdf, mat.pdf(wo, wi))
+                        };
+                        l += beta * f * ls.li * (w / pdf);
+                    }
+                }
+            }
+        }
+
+        // BSDF sampling.
+        let uc = rng.uniform();
+        let u = rng.uniform2();
+        let Some(bs) = mat.sample(wo, uc, u) else {
+            break;
+        };
+        let wi_world = frame.to_world(bs.wi);
+        if !sides_agree(hit.ng, wo_world, wi_world, wo.z, bs.wi.z) {
+            break;
+        }
+        beta *= bs.weight;
+        prev_pdf = bs.pdf;
+        prev_delta = bs.delta;
+        if beta.max_element() <= 0.0 {
+            break;
+        }
+        if depth >= RR_DEPTH {
+            let q = beta.max_element().min(0.95);
+            if rng.uniform() >= q {
+                break;
+            }
+            beta /= q;
+        }
+        ray = Ray::new(
+            spawn_origin(hit.p, hit.ng, wi_world),
+            wi_world,
+            f32::INFINITY,
+        );
+    }
+    l
+}

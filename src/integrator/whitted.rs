@@ -1,0 +1,129 @@
+//! The Whitted integrator, the original system's kind: at each non-specular hit, direct light
+//! from every point and area light (area lights with their own stratified sample counts);
+//! perfect specular reflection and refraction followed on an explicit stack while a branch's
+//! weight stays above [`MIN_WEIGHT`] and its depth within `max_depth`. No recursion, so a
+//! thousand-bounce mirror corridor needs no call stack.
+//!
+//! Rough metal receives direct light only; glossy interreflection needs the path tracer. The
+//! environment is seen by rays that leave the scene, but does not light diffuse surfaces.
+use super::direct::{emitted, sides_agree, unoccluded};
+use super::{Counters, Scratch};
+use crate::geometry::Ray;
+use crate::math::Rgb;
+use crate::math::frame::Frame;
+use crate::math::offset::spawn_origin;
+use crate::math::rng::{SampleRng, stratified};
+use crate::scene::{Scene, SurfaceHit};
+
+/// Branches whose weight falls to this (in every channel) are dropped.
+pub const MIN_WEIGHT: f32 = 1e-3;
+
+/// A pending specular branch.
+#[derive(Clone, Copy, Debug)]
+pub struct Branch {
+    ray: Ray,
+    weight: Rgb,
+    depth: u32,
+}
+
+/// Radiance along `ray` by Whitted ray tracing.
+pub fn radiance(
+    scene: &Scene,
+    ray: Ray,
+    max_depth: u32,
+    rng: &mut SampleRng,
+    scratch: &mut Scratch,
+    counters: &mut Counters,
+) -> Rgb {
+    let stack = &mut scratch.stack;
+    stack.clear();
+    stack.push(Branch {
+        ray,
+        weight: Rgb::ONE,
+        depth: 1,
+    });
+    let mut l = Rgb::ZERO;
+    while let Some(b) = stack.pop() {
+        counters.rays += 1;
+        let Some(hit) = scene.intersect(&b.ray) else {
+            if let Some(env) = scene.environment {
+                l += b.weight * env;
+            }
+            continue;
+        };
+        let wo_world = -glam::Vec3::from(b.ray.d);
+        if let Some((_, le)) = emitted(scene, &hit, wo_world) {
+            l += b.weight * le;
+        }
+        let mat = scene.material(hit.object);
+        let frame = Frame::from_normal(hit.ns);
+        let wo = frame.to_local(wo_world);
+        if !mat.is_delta() {
+            l += b.weight * direct_light(scene, &hit, &frame, wo_world, wo, rng, counters);
+        }
+        if b.depth >= max_depth {
+            continue;
+        }
+        for &(wi, bw) in mat.specular_branches(wo).iter() {
+            let weight = b.weight * bw;
+            if weight.max_element() <= MIN_WEIGHT {
+                continue;
+            }
+            let wi_world = frame.to_world(wi);
+            if !sides_agree(hit.ng, wo_world, wi_world, wo.z, wi.z) {
+                continue;
+            }
+            stack.push(Branch {
+                ray: Ray::new(
+                    spawn_origin(hit.p, hit.ng, wi_world),
+                    wi_world,
+                    f32::INFINITY,
+                ),
+                weight,
+                depth: b.depth + 1,
+            });
+        }
+    }
+    l
+}
+
+/// Direct light from every light, each with its own stratified sample count.
+fn direct_light(
+    scene: &Scene,
+    hit: &SurfaceHit,
+    frame: &Frame,
+    wo_world: glam::Vec3,
+    wo: glam::Vec3,
+    rng: &mut SampleRng,
+    counters: &mut Counters,
+) -> Rgb {
+    let mat = scene.material(hit.object);
+    let mut sum = Rgb::ZERO;
+    for light in &scene.lights {
+        let n = light.whitted_samples();
+        let grid = (n as f32).sqrt() as u32;
+        let mut acc = Rgb::ZERO;
+        for s in 0..n {
+            let j = rng.uniform2();
+            let u = if s < grid * grid {
+                stratified(s, grid, j)
+            } else {
+                j
+            };
+            let Some(ls) = light.sample(hit.p, u) else {
+                continue;
+            };
+            let wi = frame.to_local(ls.wi);
+            let f = mat.eval(wo, wi);
+            if f == Rgb::ZERO || !sides_agree(hit.ng, wo_world, ls.wi, wo.z, wi.z) {
+                continue;
+            }
+            counters.rays += 1;
+            if unoccluded(scene, hit, &ls) {
+                acc += f * ls.li / ls.pdf;
+            }
+        }
+        sum += acc / n as f32;
+    }
+    sum
+}

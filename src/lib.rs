@@ -1,0 +1,26 @@
+//! distray: a distributed, physically based ray tracer.
+//!
+//! The library is organised by domain, one concept per file:
+//! - [`math`] holds frames, sampling warps, deterministic random numbers, robust ray offsets;
+//! - [`scene`] holds the plain scene description parsed from TOML (with file:line) and the
+//!   render-time [`scene::Scene`] built from it;
+//! - [`geometry`] holds shapes, the watertight triangle test and the two-level BVH;
+//! - [`mesh`] holds OBJ and PLY loaders;
+//! - [`material`] holds BSDFs;
+//! - [`light`] holds point, area and environment lights;
+//! - [`integrator`] holds the Whitted and path integrators, which know nothing of distribution;
+//! - [`render`] holds the film, tiles, the thread pool and statistics;
+//! - [`image`] holds PNG/EXR output and image comparison;
+//! - [`cli`] holds the command-line front end that the thin binary calls.
+#![forbid(unsafe_code)]
+
+pub mod cli;
+pub mod geometry;
+pub mod image;
+pub mod integrator;
+pub mod light;
+pub mod material;
+pub mod math;
+pub mod mesh;
+pub mod render;
+pub mod scene;

@@ -1,0 +1,194 @@
+//! Area lights: emissive quads, spheres and meshes, sampled uniformly by area.
+//!
+//! Any object becomes an area light by giving it an `emission`:
+//! ```toml
+//! [[objects]]
+//! type = "quad"
+//! corner = [-0.5, 1.99, -0.5]
+//! edge_u = [1, 0, 0]
+//! edge_v = [0, 0, 1]
+//! material = "white"
+//! emission = [17, 12, 4]   # radiance
+//! two_sided = false        # emit from the front face only (default)
+//! samples = 16             # Whitted light samples per shading point
+//! ```
+use super::{Distribution1D, LightSample};
+use crate::math::Rgb;
+use crate::math::sampling::{uniform_sphere, uniform_triangle};
+use glam::{Vec2, Vec3};
+
+/// The emitting surface, in world space.
+pub enum EmitterShape {
+    Quad {
+        corner: Vec3,
+        edge_u: Vec3,
+        edge_v: Vec3,
+        n: Vec3,
+    },
+    Sphere {
+        center: Vec3,
+        radius: f32,
+    },
+    /// World-space triangles, chosen by area.
+    Triangles {
+        tris: Vec<[Vec3; 3]>,
+        pick: Distribution1D,
+    },
+}
+
+/// A diffuse emitter of constant radiance.
+pub struct AreaLight {
+    pub shape: EmitterShape,
+    pub radiance: Rgb,
+    pub two_sided: bool,
+    pub samples: u32,
+    pub area: f32,
+}
+
+impl AreaLight {
+    /// `None` when the shape has no area.
+    pub fn new(shape: EmitterShape, radiance: Rgb, two_sided: bool, samples: u32) -> Option<Self> {
+        let area = match &shape {
+            EmitterShape::Quad { edge_u, edge_v, .. } => edge_u.cross(*edge_v).length(),
+            EmitterShape::Sphere { radius, .. } => 4.0 * std::f32::consts::PI * radius * radius,
+            EmitterShape::Triangles { tris, .. } => tris
+                .iter()
+                .map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length())
+                .sum(),
+        };
+        (area.is_normal()).then_some(AreaLight {
+            shape,
+            radiance,
+            two_sided,
+            samples: samples.max(1),
+            area,
+        })
+    }
+
+    /// Radiance leaving the light at a point with normal `n` towards `w` (unit).
+    #[inline]
+    pub fn emitted(&self, n: Vec3, w: Vec3) -> Rgb {
+        if self.two_sided || n.dot(w) > 0.0 {
+            self.radiance
+        } else {
+            Rgb::ZERO
+        }
+    }
+
+    pub fn power(&self) -> f32 {
+        let sides = if self.two_sided { 2.0 } else { 1.0 };
+        sides * std::f32::consts::PI * self.area * self.radiance.element_sum() / 3.0
+    }
+
+    /// A uniform point on the surface and its normal.
+    #[inline]
+    fn sample_point(&self, u: Vec2) -> (Vec3, Vec3) {
+        match &self.shape {
+            EmitterShape::Quad {
+                corner,
+                edge_u,
+                edge_v,
+                n,
+            } => (*corner + *edge_u * u.x + *edge_v * u.y, *n),
+            EmitterShape::Sphere { center, radius } => {
+                let n = uniform_sphere(u);
+                (*center + n * *radius, n)
+            }
+            EmitterShape::Triangles { tris, pick } => {
+                let (i, _, ux) = pick.sample(u.x);
+                let t = &tris[i];
+                let b = uniform_triangle(Vec2::new(ux, u.y));
+                let p = t[0] * (1.0 - b.x - b.y) + t[1] * b.x + t[2] * b.y;
+                let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+                (p, n)
+            }
+        }
+    }
+
+    /// Samples a point uniformly by area and converts its density to solid angle at `p_ref`.
+    pub fn sample(&self, p_ref: Vec3, u: Vec2) -> Option<LightSample> {
+        let (p, n) = self.sample_point(u);
+        let d = p - p_ref;
+        let d2 = d.length_squared();
+        if d2 <= 0.0 || d2.is_nan() {
+            return None;
+        }
+        let dist = d2.sqrt();
+        let wi = d / dist;
+        let cos_l = n.dot(-wi);
+        let li = self.emitted(n, -wi);
+        if li == Rgb::ZERO || cos_l == 0.0 {
+            return None;
+        }
+        let pdf = d2 / (cos_l.abs() * self.area);
+        if !pdf.is_finite() {
+            return None;
+        }
+        Some(LightSample {
+            p,
+            n,
+            wi,
+            dist,
+            li,
+            pdf,
+            delta: false,
+        })
+    }
+
+    /// Solid-angle density of [`AreaLight::sample`] for a point at distance `dist` whose
+    /// normal makes cosine `cos_l` with the direction back to the reference point.
+    #[inline]
+    pub fn pdf(&self, dist: f32, cos_l: f32) -> f32 {
+        if cos_l == 0.0 {
+            0.0
+        } else {
+            dist * dist / (cos_l.abs() * self.area)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quad_samples_integrate_to_the_analytic_irradiance() {
+        // A unit-radiance square of side 2 centred 1 above a point, facing it: the
+        // irradiance at the point is ∫ L cos dω, known in closed form for a rectangle:
+        // E = 4 · atan(1 / sqrt(3)) · ... ; instead compare with a fine quadrature.
+        let light = AreaLight::new(
+            EmitterShape::Quad {
+                corner: Vec3::new(-1.0, 1.0, -1.0),
+                edge_u: Vec3::new(2.0, 0.0, 0.0),
+                edge_v: Vec3::new(0.0, 0.0, 2.0),
+                n: Vec3::new(0.0, -1.0, 0.0),
+            },
+            Rgb::ONE,
+            false,
+            1,
+        )
+        .unwrap();
+        let n = 400;
+        let mut e = 0.0f64;
+        for i in 0..n * n {
+            let u = Vec2::new(
+                ((i % n) as f32 + 0.5) / n as f32,
+                ((i / n) as f32 + 0.5) / n as f32,
+            );
+            let s = light.sample(Vec3::ZERO, u).unwrap();
+            e += (s.li.x * s.wi.y / s.pdf) as f64;
+        }
+        e /= (n * n) as f64;
+        // Closed form for a square of half-side a at height h over its centre:
+        // E = 4·L·(a/√(a²+h²))·atan(a/√(a²+h²)) with a = h = 1.
+        let k = 1.0 / 2f64.sqrt();
+        let exact = 4.0 * k * k.atan();
+        assert!((e - exact).abs() < 1e-3, "{e} vs {exact}");
+        // The back face emits nothing.
+        assert!(
+            light
+                .sample(Vec3::new(0.0, 2.0, 0.0), Vec2::splat(0.5))
+                .is_none()
+        );
+    }
+}

@@ -1,0 +1,65 @@
+//! Lights: the closed set of point and area lights, plus light selection.
+//!
+//! Area lights are emissive shapes (quads, spheres, meshes) sampled uniformly by area. Each
+//! light carries a sample count used by the Whitted integrator, which stratifies its samples.
+pub mod area;
+pub mod distribution;
+pub mod point;
+
+pub use area::{AreaLight, EmitterShape};
+pub use distribution::Distribution1D;
+pub use point::PointLight;
+
+use crate::math::Rgb;
+use glam::{Vec2, Vec3};
+
+/// The light types.
+pub enum Light {
+    Point(PointLight),
+    Area(AreaLight),
+}
+
+/// A sampled light point as seen from a reference point.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    /// The point on the light (its position for point lights).
+    pub p: Vec3,
+    /// The light's unit surface normal at `p` (zero for point lights).
+    pub n: Vec3,
+    /// Unit direction from the reference point to `p`.
+    pub wi: Vec3,
+    pub dist: f32,
+    /// Incident radiance (area) or intensity / dist² (point).
+    pub li: Rgb,
+    /// Solid-angle density of this sample; 1 for delta lights.
+    pub pdf: f32,
+    pub delta: bool,
+}
+
+impl Light {
+    /// Samples the light from `p_ref` with the square sample `u`. `None` when the sample
+    /// carries no light (the back of a one-sided emitter, a degenerate configuration).
+    #[inline]
+    pub fn sample(&self, p_ref: Vec3, u: Vec2) -> Option<LightSample> {
+        match self {
+            Light::Point(l) => l.sample(p_ref),
+            Light::Area(l) => l.sample(p_ref, u),
+        }
+    }
+
+    /// Approximate emitted power, for choosing lights in proportion to it.
+    pub fn power(&self) -> f32 {
+        match self {
+            Light::Point(l) => 4.0 * std::f32::consts::PI * l.intensity.element_sum() / 3.0,
+            Light::Area(l) => l.power(),
+        }
+    }
+
+    /// Samples per shading point for the Whitted integrator.
+    pub fn whitted_samples(&self) -> u32 {
+        match self {
+            Light::Point(_) => 1,
+            Light::Area(l) => l.samples,
+        }
+    }
+}

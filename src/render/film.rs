@@ -1,0 +1,57 @@
+//! The film: per-pixel sums and sums of squares of the samples, in f64.
+use crate::image::RgbImage;
+use crate::render::tile::TileResult;
+
+/// Accumulated samples of one pixel.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PixelSum {
+    pub sum: [f64; 3],
+    pub sum_sq: [f64; 3],
+}
+
+/// A whole image of pixel sums.
+#[derive(Clone, Debug)]
+pub struct Film {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<PixelSum>,
+}
+
+impl Film {
+    pub fn new(width: u32, height: u32) -> Self {
+        Film {
+            width,
+            height,
+            pixels: vec![PixelSum::default(); width as usize * height as usize],
+        }
+    }
+
+    /// Adds a tile's sums to the film.
+    pub fn add(&mut self, tile: &TileResult) {
+        let r = tile.rect;
+        for y in 0..r.h {
+            for x in 0..r.w {
+                let src = &tile.pixels[(y * r.w + x) as usize];
+                let dst = &mut self.pixels[((r.y + y) * self.width + r.x + x) as usize];
+                for c in 0..3 {
+                    dst.sum[c] += src.sum[c];
+                    dst.sum_sq[c] += src.sum_sq[c];
+                }
+            }
+        }
+    }
+
+    /// The mean of `spp` samples per pixel.
+    pub fn image(&self, spp: u32) -> RgbImage {
+        let inv = 1.0 / spp as f64;
+        RgbImage {
+            width: self.width,
+            height: self.height,
+            pixels: self
+                .pixels
+                .iter()
+                .map(|p| p.sum.map(|s| (s * inv) as f32))
+                .collect(),
+        }
+    }
+}

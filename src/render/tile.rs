@@ -1,0 +1,110 @@
+//! The tile kernel: camera samples for a rectangle of pixels and a range of sample indices.
+use super::film::PixelSum;
+use super::settings::Settings;
+use crate::geometry::Ray;
+use crate::integrator::{Counters, Integrator, IntegratorKind, Scratch};
+use crate::math::rng::{SampleRng, stratified};
+use crate::scene::{Camera, Scene};
+use glam::Vec2;
+
+/// A pixel rectangle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Rect {
+    pub x: u32,
+    pub y: u32,
+    pub w: u32,
+    pub h: u32,
+}
+
+impl Rect {
+    /// Row-major tiles of at most `size`×`size` covering `width`×`height`.
+    pub fn tiles(width: u32, height: u32, size: u32) -> Vec<Rect> {
+        let mut out = Vec::new();
+        for y in (0..height).step_by(size as usize) {
+            for x in (0..width).step_by(size as usize) {
+                out.push(Rect {
+                    x,
+                    y,
+                    w: size.min(width - x),
+                    h: size.min(height - y),
+                });
+            }
+        }
+        out
+    }
+
+    pub fn pixel_count(&self) -> u64 {
+        self.w as u64 * self.h as u64
+    }
+}
+
+/// The sums of a tile, and what it cost.
+#[derive(Clone, Debug)]
+pub struct TileResult {
+    pub rect: Rect,
+    /// Row-major within the rectangle.
+    pub pixels: Vec<PixelSum>,
+    pub rays: u64,
+    /// Samples whose radiance was NaN or infinite; they were replaced by zero.
+    pub nan_samples: u64,
+}
+
+/// Renders samples `samples.start..samples.end` of every pixel of `rect`.
+///
+/// The film position of sample `s` is stratified on a ⌊√spp⌋² grid for the Whitted integrator
+/// (the original system's N×N primary samples; samples beyond the grid are uniform) and uniform
+/// in the pixel square for the path tracer: a box filter either way. Samples are summed in index
+/// order.
+pub fn render_tile(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &Settings,
+    rect: Rect,
+    samples: std::ops::Range<u32>,
+    scratch: &mut Scratch,
+) -> TileResult {
+    let integrator = Integrator {
+        kind: settings.integrator,
+        max_depth: settings.max_depth,
+    };
+    let grid = match settings.integrator {
+        IntegratorKind::Whitted => (settings.spp as f32).sqrt() as u32,
+        IntegratorKind::Path => 0,
+    };
+    let mut counters = Counters::default();
+    let mut nan_samples = 0;
+    let mut pixels = Vec::with_capacity(rect.pixel_count() as usize);
+    for y in rect.y..rect.y + rect.h {
+        for x in rect.x..rect.x + rect.w {
+            let mut px = PixelSum::default();
+            for s in samples.clone() {
+                let mut rng = SampleRng::new(settings.seed, x, y, s);
+                let j = rng.uniform2();
+                let offset = if s < grid * grid {
+                    stratified(s, grid, j)
+                } else {
+                    j
+                };
+                let film = Vec2::new(x as f32, y as f32) + offset;
+                let ray = Ray::new(camera.position, camera.direction(film), f32::INFINITY);
+                let mut l = integrator.radiance(scene, ray, &mut rng, scratch, &mut counters);
+                if !l.is_finite() {
+                    nan_samples += 1;
+                    l = glam::Vec3::ZERO;
+                }
+                for c in 0..3 {
+                    let v = l[c] as f64;
+                    px.sum[c] += v;
+                    px.sum_sq[c] += v * v;
+                }
+            }
+            pixels.push(px);
+        }
+    }
+    TileResult {
+        rect,
+        pixels,
+        rays: counters.rays,
+        nan_samples,
+    }
+}

@@ -1,0 +1,592 @@
+//! From description to render-time scene: resolves names and paths, loads each mesh once,
+//! builds the BVHs and the lights. Errors name the file and the line of the offending table.
+use super::desc::{
+    CameraDesc, MaterialDesc, MaterialKind, ObjectDesc, RenderDesc, SceneDesc, ShapeKind,
+};
+use super::error::SceneError;
+use super::parse::{Parsed, parse_camera, parse_scene};
+use super::render_scene::{Object, Scene, SceneInfo};
+use super::transform::{compose, is_similarity};
+use crate::geometry::{Accel, Instance, Mesh, Plane, Quad, Shape, Sphere, accel::TopPrim};
+use crate::light::{AreaLight, Distribution1D, EmitterShape, Light, PointLight};
+use crate::material::{Dielectric, Diffuse, Material, Metal, Mirror};
+use crate::math::Rgb;
+use crate::mesh::{MeshData, load_mesh};
+use glam::{Affine3A, Vec3, Vec3A};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use toml::Spanned;
+
+/// A scene ready to render, with its camera description and default settings.
+pub struct LoadedScene {
+    pub scene: Scene,
+    pub camera: CameraDesc,
+    pub scene_path: PathBuf,
+    pub camera_path: PathBuf,
+    pub defaults: RenderDesc,
+    /// Every file the render depends on: scene, camera and assets.
+    pub files: Vec<PathBuf>,
+}
+
+/// Loads a scene file and its camera (`camera` overrides the scene's default camera; a
+/// relative override is taken from the working directory, the scene's own from the scene's
+/// folder).
+pub fn load_scene(path: &Path, camera: Option<&Path>) -> Result<LoadedScene, SceneError> {
+    let parsed = parse_scene(path)?;
+    let camera_path = match (camera, &parsed.desc.camera) {
+        (Some(c), _) => c.to_path_buf(),
+        (None, Some(c)) => parsed.dir().join(c.get_ref()),
+        (None, None) => {
+            return Err(SceneError::File {
+                path: path.to_path_buf(),
+                message: "the scene names no camera: add `camera = \"../cameras/NAME.toml\"` or pass --camera".into(),
+            });
+        }
+    };
+    let cam = parse_camera(&camera_path)?;
+    let mut builder = Builder::new(&parsed);
+    let scene = builder.build()?;
+    let mut files = vec![path.to_path_buf(), camera_path.clone()];
+    files.extend(builder.assets.iter().cloned());
+    Ok(LoadedScene {
+        scene,
+        camera: cam.desc,
+        scene_path: path.to_path_buf(),
+        camera_path,
+        defaults: builder.render_defaults(),
+        files,
+    })
+}
+
+/// A loaded mesh file and the objects that use it.
+struct MeshSlot {
+    data: Option<MeshData>,
+    users: usize,
+}
+
+struct Builder<'a> {
+    parsed: &'a Parsed<SceneDesc>,
+    assets: Vec<PathBuf>,
+}
+
+fn rgb(a: [f32; 3]) -> Rgb {
+    Rgb::from(a)
+}
+
+impl<'a> Builder<'a> {
+    fn new(parsed: &'a Parsed<SceneDesc>) -> Self {
+        Builder {
+            parsed,
+            assets: Vec::new(),
+        }
+    }
+
+    fn render_defaults(&self) -> RenderDesc {
+        let r = &self.parsed.desc.render;
+        RenderDesc {
+            width: r.width,
+            height: r.height,
+            spp: r.spp,
+            integrator: r.integrator,
+            max_depth: r.max_depth,
+            seed: r.seed,
+        }
+    }
+
+    fn err<T>(&self, spanned: &Spanned<T>, msg: impl Into<String>) -> SceneError {
+        self.parsed.error_at(spanned.span(), msg)
+    }
+
+    fn build(&mut self) -> Result<Scene, SceneError> {
+        let desc = &self.parsed.desc;
+        let mut info = SceneInfo::default();
+
+        // Materials, only those some object uses.
+        let mut material_ids: BTreeMap<&str, u32> = BTreeMap::new();
+        let mut materials = Vec::new();
+        for o in &desc.objects {
+            let name = o.get_ref().material.as_str();
+            if material_ids.contains_key(name) {
+                continue;
+            }
+            let m = desc.materials.get(name).ok_or_else(|| {
+                let known: Vec<&str> = desc.materials.keys().map(|k| k.as_str()).collect();
+                self.err(
+                    o,
+                    format!(
+                        "unknown material `{name}` (the scene defines: {})",
+                        known.join(", ")
+                    ),
+                )
+            })?;
+            materials.push(self.material(name, m)?);
+            material_ids.insert(name, materials.len() as u32 - 1);
+            info.materials.push(name.to_string());
+        }
+
+        // Count the users of each mesh file, to know which are instanced.
+        let mut slots: BTreeMap<PathBuf, MeshSlot> = BTreeMap::new();
+        let mut object_mesh: Vec<Option<PathBuf>> = Vec::with_capacity(desc.objects.len());
+        for o in &desc.objects {
+            let od = o.get_ref();
+            let path = if od.kind == ShapeKind::Mesh {
+                let rel =
+                    match (&od.mesh, &od.file) {
+                        (Some(name), None) => {
+                            &desc
+                                .meshes
+                                .get(name)
+                                .ok_or_else(|| {
+                                    self.err(
+                                        o,
+                                        format!(
+                                            "unknown mesh `{name}`: define it under [meshes.{name}]"
+                                        ),
+                                    )
+                                })?
+                                .get_ref()
+                                .file
+                        }
+                        (None, Some(f)) => f,
+                        _ => return Err(self.err(
+                            o,
+                            "a mesh object needs exactly one of `mesh` (a [meshes] name) or `file`",
+                        )),
+                    };
+                let p = self.parsed.dir().join(rel);
+                slots
+                    .entry(p.clone())
+                    .or_insert(MeshSlot {
+                        data: None,
+                        users: 0,
+                    })
+                    .users += 1;
+                Some(p)
+            } else {
+                None
+            };
+            object_mesh.push(path);
+        }
+        // Load each file once, in a fixed order.
+        for (path, slot) in slots.iter_mut() {
+            let line_obj = desc
+                .objects
+                .iter()
+                .zip(&object_mesh)
+                .find(|(_, p)| p.as_ref() == Some(path))
+                .map(|(o, _)| o)
+                .expect("a slot has a user");
+            let data = load_mesh(path).map_err(|source| SceneError::Mesh {
+                path: self.parsed.path.clone(),
+                line: super::error::line_of(&self.parsed.text, line_obj.span().start),
+                source,
+            })?;
+            self.assets.push(path.clone());
+            slot.data = Some(data);
+        }
+        let mut shared: BTreeMap<PathBuf, Arc<Mesh>> = BTreeMap::new();
+
+        let mut objects = Vec::new();
+        let mut prims = Vec::new();
+        let mut planes = Vec::new();
+        let mut lights = Vec::new();
+        let mut merged = [
+            MergedMesh::default(),
+            MergedMesh::default(),
+            MergedMesh::default(),
+            MergedMesh::default(),
+        ];
+
+        for (o, mesh_path) in desc.objects.iter().zip(&object_mesh) {
+            let od = o.get_ref();
+            let id = objects.len() as u32;
+            let xf = match &od.transform {
+                Some(ops) => compose(ops).map_err(|m| self.err(o, m))?,
+                None => Affine3A::IDENTITY,
+            };
+            self.check_keys(o)?;
+            let emission = od.emission.map(rgb);
+            if let Some(e) = emission
+                && (!e.is_finite() || e.min_element() < 0.0)
+            {
+                return Err(self.err(o, "emission must be finite and non-negative"));
+            }
+            let emits = emission.is_some_and(|e| e.max_element() > 0.0);
+            let two_sided = od.two_sided.unwrap_or(false);
+            let samples = od.samples.unwrap_or(1);
+            let mut emitter: Option<EmitterShape> = None;
+            match od.kind {
+                ShapeKind::Sphere => {
+                    info.spheres += 1;
+                    let r = od
+                        .radius
+                        .ok_or_else(|| self.err(o, "a sphere needs `radius`"))?;
+                    if !(r > 0.0 && r.is_finite()) {
+                        return Err(
+                            self.err(o, format!("radius must be positive and finite, not {r}"))
+                        );
+                    }
+                    let c = Vec3::from(od.center.unwrap_or([0.0; 3]));
+                    let sphere = if is_similarity(&xf) {
+                        let scale = xf.matrix3.x_axis.length();
+                        Sphere {
+                            center: xf.transform_point3a(c.into()),
+                            radius: r * scale,
+                            transform: None,
+                        }
+                    } else {
+                        Sphere {
+                            center: c.into(),
+                            radius: r,
+                            transform: Some(Box::new((xf, xf.inverse()))),
+                        }
+                    };
+                    if emits {
+                        if sphere.transform.is_some() {
+                            return Err(self.err(
+                                o,
+                                "an emissive sphere cannot have a non-uniform scale or shear",
+                            ));
+                        }
+                        emitter = Some(EmitterShape::Sphere {
+                            center: sphere.center.into(),
+                            radius: sphere.radius,
+                        });
+                    }
+                    prims.push(TopPrim {
+                        shape: Shape::Sphere(sphere),
+                        object: id,
+                    });
+                }
+                ShapeKind::Quad => {
+                    info.quads += 1;
+                    let (c, u, v) = match (od.corner, od.edge_u, od.edge_v) {
+                        (Some(c), Some(u), Some(v)) => (Vec3::from(c), Vec3::from(u), Vec3::from(v)),
+                        (None, None, None) => (Vec3::new(-1.0, -1.0, 0.0), Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.0, 2.0, 0.0)),
+                        _ => return Err(self.err(o, "a quad needs all of `corner`, `edge_u`, `edge_v`, or none (the square [-1,1]² in z = 0, placed by `transform`)")),
+                    };
+                    let q = Quad::new(
+                        xf.transform_point3a(c.into()),
+                        xf.transform_vector3a(u.into()),
+                        xf.transform_vector3a(v.into()),
+                    )
+                    .ok_or_else(|| {
+                        self.err(o, "the quad is degenerate: its edges are parallel or zero")
+                    })?;
+                    if emits {
+                        emitter = Some(EmitterShape::Quad {
+                            corner: q.corner.into(),
+                            edge_u: q.edge_u.into(),
+                            edge_v: q.edge_v.into(),
+                            n: q.n.into(),
+                        });
+                    }
+                    prims.push(TopPrim {
+                        shape: Shape::Quad(q),
+                        object: id,
+                    });
+                }
+                ShapeKind::Plane => {
+                    info.planes += 1;
+                    if emits {
+                        return Err(self.err(o, "an infinite plane cannot emit: use a quad"));
+                    }
+                    let n = od
+                        .normal
+                        .ok_or_else(|| self.err(o, "a plane needs `normal`"))?;
+                    let p = xf.transform_point3a(Vec3A::from(od.point.unwrap_or([0.0; 3])));
+                    let n = xf.inverse().matrix3.transpose() * Vec3A::from(n);
+                    let plane = Plane::new(p, n).ok_or_else(|| {
+                        self.err(o, "the plane's normal must be non-zero and finite")
+                    })?;
+                    planes.push((plane, id));
+                }
+                ShapeKind::Mesh => {
+                    info.mesh_objects += 1;
+                    let path = mesh_path.as_ref().expect("mesh objects have a path");
+                    let slot = slots.get_mut(path).expect("loaded");
+                    let identity = xf == Affine3A::IDENTITY;
+                    if emits {
+                        let data = slot
+                            .data
+                            .as_ref()
+                            .or_else(|| shared.get(path).map(|m| &m.data))
+                            .expect("loaded");
+                        let tris: Vec<[Vec3; 3]> = data
+                            .triangles
+                            .iter()
+                            .map(|t| t.map(|k| xf.transform_point3(data.positions[k as usize])))
+                            .collect();
+                        let pick = Distribution1D::new(
+                            tris.iter()
+                                .map(|t| (t[1] - t[0]).cross(t[2] - t[0]).length()),
+                        )
+                        .ok_or_else(|| self.err(o, "an emissive mesh needs triangles with area"))?;
+                        emitter = Some(EmitterShape::Triangles { tris, pick });
+                    }
+                    if slot.users > 1 {
+                        let mesh = match shared.get(path) {
+                            Some(m) => m.clone(),
+                            None => {
+                                let m = Arc::new(Mesh::new(slot.data.take().expect("loaded once")));
+                                info.distinct_meshes += 1;
+                                info.instanced_meshes += 1;
+                                info.unique_triangles += m.triangle_count();
+                                info.bvh_build_seconds += m.build_seconds;
+                                shared.insert(path.clone(), m.clone());
+                                m
+                            }
+                        };
+                        info.instances += 1;
+                        info.instanced_triangles += mesh.triangle_count();
+                        prims.push(TopPrim {
+                            shape: Shape::Instance(Instance {
+                                mesh,
+                                transform: (!identity).then(|| Box::new((xf, xf.inverse()))),
+                                tri_objects: None,
+                            }),
+                            object: id,
+                        });
+                    } else {
+                        let data = slot.data.take().expect("single users take their data");
+                        let k = data.normals.is_some() as usize + 2 * data.uvs.is_some() as usize;
+                        merged[k].append(&data, &xf, id);
+                    }
+                }
+            }
+            let light = match emitter {
+                Some(shape) => {
+                    let l = AreaLight::new(shape, emission.expect("emits"), two_sided, samples)
+                        .ok_or_else(|| self.err(o, "an emitter needs a surface with area"))?;
+                    lights.push(Light::Area(l));
+                    info.area_lights += 1;
+                    Some(lights.len() as u32 - 1)
+                }
+                None => None,
+            };
+            objects.push(Object {
+                name: od
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("{}#{}", od.kind.name(), id)),
+                material: material_ids[od.material.as_str()],
+                light,
+            });
+        }
+        for m in merged {
+            if m.data.triangles.is_empty() {
+                continue;
+            }
+            let mesh = Mesh::new(m.data);
+            info.distinct_meshes += 1;
+            info.unique_triangles += mesh.triangle_count();
+            info.instanced_triangles += mesh.triangle_count();
+            info.bvh_build_seconds += mesh.build_seconds;
+            let object = m.objects[0];
+            prims.push(TopPrim {
+                shape: Shape::Instance(Instance {
+                    mesh: Arc::new(mesh),
+                    transform: None,
+                    tri_objects: Some(m.objects),
+                }),
+                object,
+            });
+        }
+        for l in &desc.lights {
+            let ld = l.get_ref();
+            let intensity = rgb(ld.intensity);
+            if !intensity.is_finite()
+                || intensity.min_element() < 0.0
+                || !Vec3::from(ld.position).is_finite()
+            {
+                return Err(self.err(
+                    l,
+                    "a point light needs a finite position and a finite, non-negative intensity",
+                ));
+            }
+            lights.push(Light::Point(PointLight {
+                position: Vec3::from(ld.position),
+                intensity,
+            }));
+            info.point_lights += 1;
+        }
+        let environment = match &desc.environment {
+            Some(e) => {
+                let r = rgb(e.get_ref().radiance);
+                if !r.is_finite() || r.min_element() < 0.0 {
+                    return Err(self.err(e, "environment radiance must be finite and non-negative"));
+                }
+                info.environment = true;
+                Some(r)
+            }
+            None => None,
+        };
+        if desc.objects.is_empty() {
+            return Err(SceneError::File {
+                path: self.parsed.path.clone(),
+                message: "the scene has no objects: nothing to render".into(),
+            });
+        }
+        let accel = Accel::new(prims, planes);
+        info.bvh_build_seconds += accel.build_seconds;
+        info.objects = objects.len();
+        info.assets = self
+            .assets
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        let light_pick = Distribution1D::new(lights.iter().map(|l| l.power()));
+        Ok(Scene {
+            accel,
+            objects,
+            materials,
+            lights,
+            light_pick,
+            environment,
+            info,
+        })
+    }
+
+    /// Rejects keys that do not apply to the object's type.
+    fn check_keys(&self, o: &Spanned<ObjectDesc>) -> Result<(), SceneError> {
+        let d = o.get_ref();
+        let present = [
+            ("center", d.center.is_some(), ShapeKind::Sphere),
+            ("radius", d.radius.is_some(), ShapeKind::Sphere),
+            ("corner", d.corner.is_some(), ShapeKind::Quad),
+            ("edge_u", d.edge_u.is_some(), ShapeKind::Quad),
+            ("edge_v", d.edge_v.is_some(), ShapeKind::Quad),
+            ("point", d.point.is_some(), ShapeKind::Plane),
+            ("normal", d.normal.is_some(), ShapeKind::Plane),
+            ("mesh", d.mesh.is_some(), ShapeKind::Mesh),
+            ("file", d.file.is_some(), ShapeKind::Mesh),
+        ];
+        for (key, set, kind) in present {
+            if set && kind != d.kind {
+                return Err(self.err(
+                    o,
+                    format!("key `{key}` does not apply to a {}", d.kind.name()),
+                ));
+            }
+        }
+        if d.emission.is_none() && (d.two_sided.is_some() || d.samples.is_some()) {
+            return Err(self.err(
+                o,
+                "`two_sided` and `samples` apply only to emitters (objects with `emission`)",
+            ));
+        }
+        Ok(())
+    }
+
+    fn material(&self, name: &str, m: &Spanned<MaterialDesc>) -> Result<Material, SceneError> {
+        let d = m.get_ref();
+        let kind = match d.kind {
+            MaterialKind::Diffuse => "diffuse",
+            MaterialKind::Mirror => "mirror",
+            MaterialKind::Metal => "metal",
+            MaterialKind::Dielectric => "dielectric",
+        };
+        let allowed: &[&str] = match d.kind {
+            MaterialKind::Diffuse => &["albedo"],
+            MaterialKind::Mirror => &["reflectance"],
+            MaterialKind::Metal => &["reflectance", "roughness"],
+            MaterialKind::Dielectric => &["ior", "tint"],
+        };
+        for (key, set) in [
+            ("albedo", d.albedo.is_some()),
+            ("reflectance", d.reflectance.is_some()),
+            ("roughness", d.roughness.is_some()),
+            ("ior", d.ior.is_some()),
+            ("tint", d.tint.is_some()),
+        ] {
+            if set && !allowed.contains(&key) {
+                return Err(self.err(
+                    m,
+                    format!("material `{name}`: key `{key}` does not apply to a {kind} material"),
+                ));
+            }
+        }
+        let unit = |key: &str, v: Option<[f32; 3]>, default: f32| -> Result<Rgb, SceneError> {
+            let c = v.map(rgb).unwrap_or(Rgb::splat(default));
+            if !c.is_finite() || c.min_element() < 0.0 || c.max_element() > 1.0 {
+                return Err(self.err(
+                    m,
+                    format!("material `{name}`: `{key}` must be in [0, 1], not {c}"),
+                ));
+            }
+            Ok(c)
+        };
+        Ok(match d.kind {
+            MaterialKind::Diffuse => Material::Diffuse(Diffuse {
+                albedo: unit("albedo", d.albedo, 0.5)?,
+            }),
+            MaterialKind::Mirror => Material::Mirror(Mirror {
+                reflectance: unit("reflectance", d.reflectance, 1.0)?,
+            }),
+            MaterialKind::Metal => {
+                let roughness = d.roughness.unwrap_or(0.0);
+                if !(0.0..=1.0).contains(&roughness) {
+                    return Err(self.err(
+                        m,
+                        format!(
+                            "material `{name}`: `roughness` must be in [0, 1], not {roughness}"
+                        ),
+                    ));
+                }
+                Material::Metal(Metal {
+                    reflectance: unit("reflectance", d.reflectance, 1.0)?,
+                    roughness,
+                })
+            }
+            MaterialKind::Dielectric => {
+                let ior = d.ior.unwrap_or(1.5);
+                if !(ior > 0.0 && ior.is_finite()) {
+                    return Err(self.err(
+                        m,
+                        format!("material `{name}`: `ior` must be positive, not {ior}"),
+                    ));
+                }
+                Material::Dielectric(Dielectric {
+                    ior,
+                    tint: unit("tint", d.tint, 1.0)?,
+                })
+            }
+        })
+    }
+}
+
+/// Single-use meshes baked into world space and merged into one BVH.
+#[derive(Default)]
+struct MergedMesh {
+    data: MeshData,
+    objects: Vec<u32>,
+}
+
+impl MergedMesh {
+    fn append(&mut self, m: &MeshData, xf: &Affine3A, object: u32) {
+        let base = self.data.positions.len() as u32;
+        self.data
+            .positions
+            .extend(m.positions.iter().map(|&p| xf.transform_point3(p)));
+        if let Some(n) = &m.normals {
+            let nt = xf.inverse().matrix3.transpose();
+            let out = self.data.normals.get_or_insert_with(Vec::new);
+            out.extend(
+                n.iter()
+                    .map(|&v| Vec3::from(nt * Vec3A::from(v)).normalize_or_zero()),
+            );
+        }
+        if let Some(uv) = &m.uvs {
+            self.data
+                .uvs
+                .get_or_insert_with(Vec::new)
+                .extend_from_slice(uv);
+        }
+        self.data
+            .triangles
+            .extend(m.triangles.iter().map(|t| t.map(|k| k + base)));
+        self.objects
+            .extend(std::iter::repeat_n(object, m.triangles.len()));
+    }
+}

@@ -1,0 +1,232 @@
+//! The plain scene and camera descriptions: exactly what the TOML files say, nothing loaded.
+//!
+//! Every struct denies unknown keys, so a misspelled key is an error at its line. Tables keep
+//! their spans ([`Spanned`]) so that later semantic errors can name their line too. The format
+//! is documented in `docs/scene-format.md`.
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use toml::Spanned;
+
+/// A whole scene file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    /// The default camera file, relative to the scene file.
+    pub camera: Option<Spanned<String>>,
+    /// Default render settings; command-line flags override them.
+    #[serde(default)]
+    pub render: RenderDesc,
+    /// An optional constant environment radiance seen by rays that leave the scene.
+    pub environment: Option<Spanned<EnvironmentDesc>>,
+    /// Named materials, referred to by objects.
+    #[serde(default)]
+    pub materials: BTreeMap<String, Spanned<MaterialDesc>>,
+    /// Named mesh files, loaded once and shared by every object that names them.
+    #[serde(default)]
+    pub meshes: BTreeMap<String, Spanned<MeshDesc>>,
+    /// The shapes of the scene.
+    #[serde(default)]
+    pub objects: Vec<Spanned<ObjectDesc>>,
+    /// Point lights (area lights are emissive objects).
+    #[serde(default)]
+    pub lights: Vec<Spanned<LightDesc>>,
+}
+
+/// `[render]`: the scene's default settings.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderDesc {
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    pub spp: Option<u32>,
+    pub integrator: Option<IntegratorKind>,
+    pub max_depth: Option<u32>,
+    pub seed: Option<u64>,
+}
+
+/// The two integrators.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum IntegratorKind {
+    /// The original system's kind: direct light plus perfect specular chains.
+    Whitted,
+    /// An unbiased path tracer with next-event estimation and MIS.
+    Path,
+}
+
+impl IntegratorKind {
+    /// The name used in files, flags and statistics.
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorKind::Whitted => "whitted",
+            IntegratorKind::Path => "path",
+        }
+    }
+}
+
+/// `[environment]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentDesc {
+    pub radiance: [f32; 3],
+}
+
+/// The material types.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MaterialKind {
+    Diffuse,
+    Mirror,
+    Metal,
+    Dielectric,
+}
+
+/// `[materials.NAME]`: one flat table whose `type` says which keys apply.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDesc {
+    #[serde(rename = "type")]
+    pub kind: MaterialKind,
+    pub albedo: Option<[f32; 3]>,
+    pub reflectance: Option<[f32; 3]>,
+    pub roughness: Option<f32>,
+    pub ior: Option<f32>,
+    pub tint: Option<[f32; 3]>,
+}
+
+/// `[meshes.NAME]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshDesc {
+    /// OBJ or PLY file, relative to the scene file.
+    pub file: String,
+}
+
+/// The shape types.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ShapeKind {
+    Sphere,
+    Quad,
+    Plane,
+    Mesh,
+}
+
+impl ShapeKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            ShapeKind::Sphere => "sphere",
+            ShapeKind::Quad => "quad",
+            ShapeKind::Plane => "plane",
+            ShapeKind::Mesh => "mesh",
+        }
+    }
+}
+
+/// `[[objects]]`: a shape with a material, an optional emission and an optional transform.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    #[serde(rename = "type")]
+    pub kind: ShapeKind,
+    /// An optional name, shown by `distray info`.
+    pub name: Option<String>,
+    pub material: String,
+    /// Emitted radiance: makes the object an area light.
+    pub emission: Option<[f32; 3]>,
+    /// Emit from both faces (default: the front face only).
+    pub two_sided: Option<bool>,
+    /// Light samples per shading point for the Whitted integrator (default 1).
+    pub samples: Option<u32>,
+    /// Applied in the listed order: the first operation acts first.
+    pub transform: Option<Vec<TransformOp>>,
+    // sphere
+    pub center: Option<[f32; 3]>,
+    pub radius: Option<f32>,
+    // quad
+    pub corner: Option<[f32; 3]>,
+    pub edge_u: Option<[f32; 3]>,
+    pub edge_v: Option<[f32; 3]>,
+    // plane
+    pub point: Option<[f32; 3]>,
+    pub normal: Option<[f32; 3]>,
+    // mesh
+    /// A name from `[meshes]` (shared, instanced) ...
+    pub mesh: Option<String>,
+    /// ... or a file of its own, relative to the scene file.
+    pub file: Option<String>,
+}
+
+/// One transform operation.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
+pub enum TransformOp {
+    Translate([f32; 3]),
+    Rotate {
+        axis: [f32; 3],
+        degrees: f32,
+    },
+    Scale(ScaleArg),
+    /// A row-major 4×4 affine matrix (the last row must be 0 0 0 1).
+    Matrix([[f32; 4]; 4]),
+}
+
+/// A uniform or per-axis scale.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum ScaleArg {
+    Uniform(f32),
+    PerAxis([f32; 3]),
+}
+
+/// The light types that are not shapes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LightKind {
+    Point,
+}
+
+/// `[[lights]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightDesc {
+    #[serde(rename = "type")]
+    pub kind: LightKind,
+    pub position: [f32; 3],
+    /// Radiant intensity in W/sr per channel.
+    pub intensity: [f32; 3],
+}
+
+/// Which image axis the field of view spans.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FovAxis {
+    X,
+    Y,
+    #[default]
+    Smaller,
+    Larger,
+}
+
+/// The camera types.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CameraKind {
+    #[default]
+    Perspective,
+}
+
+/// A camera file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    #[serde(rename = "type", default)]
+    pub kind: CameraKind,
+    pub position: [f32; 3],
+    pub look_at: [f32; 3],
+    pub up: [f32; 3],
+    /// Full field of view in degrees.
+    pub fov: f32,
+    #[serde(default)]
+    pub fov_axis: FovAxis,
+}

@@ -1,0 +1,137 @@
+//! The render-time scene: what the integrators see. It holds only what the description uses.
+use crate::geometry::{Accel, PrimRef, Ray, Shape};
+use crate::light::{Distribution1D, Light};
+use crate::material::Material;
+use crate::math::Rgb;
+use glam::{Vec2, Vec3, Vec3A};
+
+/// One object of the scene: its material and, if it emits, its light.
+#[derive(Clone, Debug)]
+pub struct Object {
+    pub name: String,
+    pub material: u32,
+    pub light: Option<u32>,
+}
+
+/// What `distray info` reports about a scene.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct SceneInfo {
+    pub objects: usize,
+    pub spheres: usize,
+    pub quads: usize,
+    pub planes: usize,
+    pub mesh_objects: usize,
+    /// Distinct meshes (each has its own BVH).
+    pub distinct_meshes: usize,
+    /// Meshes placed more than once, sharing memory.
+    pub instanced_meshes: usize,
+    pub instances: usize,
+    /// Triangles stored, once per distinct mesh.
+    pub unique_triangles: usize,
+    /// Triangles as rendered, counting every instance.
+    pub instanced_triangles: usize,
+    pub materials: Vec<String>,
+    pub point_lights: usize,
+    pub area_lights: usize,
+    pub environment: bool,
+    pub bvh_build_seconds: f64,
+    pub assets: Vec<String>,
+}
+
+/// The render-time scene.
+pub struct Scene {
+    pub accel: Accel,
+    pub objects: Vec<Object>,
+    pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+    /// Chooses a light in proportion to its power (path integrator).
+    pub light_pick: Option<Distribution1D>,
+    pub environment: Option<Rgb>,
+    pub info: SceneInfo,
+}
+
+/// A ray's closest hit, with everything shading needs, in world space.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceHit {
+    pub t: f32,
+    pub p: Vec3,
+    /// Unit geometric normal. It marks the front face (emission, winding).
+    pub ng: Vec3,
+    /// Unit shading normal, on the same side as `ng`.
+    pub ns: Vec3,
+    pub uv: Vec2,
+    pub object: u32,
+}
+
+impl Scene {
+    /// The closest hit along the ray.
+    pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
+        let h = self.accel.intersect(ray)?;
+        let object = self.accel.object_of(&h.prim);
+        let (p, ng, ns, uv): (Vec3A, Vec3A, Option<Vec3A>, Vec2) = match h.prim {
+            PrimRef::Plane(i) => {
+                let plane = &self.accel.planes[i as usize].0;
+                let p = ray.at(h.t);
+                let p = p - plane.n * plane.n.dot(p - plane.point);
+                (p, plane.n, None, plane.uv(p))
+            }
+            PrimRef::Top(i) => match &self.accel.prims[i as usize].shape {
+                Shape::Sphere(s) => {
+                    let (p, n, uv) = s.surface(ray, h.t);
+                    (p, n, None, uv)
+                }
+                Shape::Quad(q) => (q.point(h.uv), q.n, None, h.uv),
+                Shape::Instance(_) => unreachable!("instances are hit as triangles"),
+            },
+            PrimRef::Triangle { top, hit } => {
+                let Shape::Instance(inst) = &self.accel.prims[top as usize].shape else {
+                    unreachable!("triangles belong to instances")
+                };
+                let (p, ng, ns, uv) = inst.mesh.attributes(&hit);
+                match &inst.transform {
+                    Some(m) => {
+                        let nt = m.1.matrix3.transpose();
+                        (
+                            m.0.transform_point3a(p.into()),
+                            nt * Vec3A::from(ng),
+                            ns.map(|n| nt * Vec3A::from(n)),
+                            uv,
+                        )
+                    }
+                    None => (p.into(), ng.into(), ns.map(Vec3A::from), uv),
+                }
+            }
+        };
+        let mut ng = ng.normalize_or(Vec3A::Z);
+        let ns = match ns.and_then(|n| n.try_normalize()) {
+            Some(ns) => {
+                // As pbrt-v4: with vertex normals, the front face follows them.
+                if ns.dot(ng) < 0.0 {
+                    ng = -ng;
+                }
+                ns
+            }
+            None => ng,
+        };
+        Some(SurfaceHit {
+            t: h.t,
+            p: p.into(),
+            ng: ng.into(),
+            ns: ns.into(),
+            uv,
+            object,
+        })
+    }
+
+    /// True when the ray is blocked before `ray.tmax`.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.accel.occluded(ray)
+    }
+
+    /// The material of an object.
+    #[inline]
+    pub fn material(&self, object: u32) -> &Material {
+        &self.materials[self.objects[object as usize].material as usize]
+    }
+}

@@ -1,0 +1,235 @@
+//! Shapes, transforms, instances and deep specular recursion, through whole scenes.
+mod common;
+use common::*;
+use distray::geometry::Ray;
+use distray::integrator::Scratch;
+use distray::render::{Rect, render_tile};
+use distray::scene::{Camera, load_scene};
+use glam::Vec3;
+
+const CORRIDOR: &str = r#"
+[render]
+width = 1
+height = 1
+spp = 1
+integrator = "whitted"
+max_depth = 5000
+
+[materials.mirror]
+type = "mirror"
+reflectance = [1, 1, 1]
+
+[[objects]]
+type = "plane"
+point = [0, 0, -1]
+normal = [0, 0, 1]
+material = "mirror"
+
+[[objects]]
+type = "plane"
+point = [0, 0, 1]
+normal = [0, 0, -1]
+material = "mirror"
+
+[environment]
+radiance = [0.25, 0.5, 1.0]
+"#;
+
+#[test]
+fn a_thousand_bounce_mirror_corridor_needs_no_recursion() {
+    // The camera ray runs between two infinite parallel mirrors: it never escapes, so it is
+    // reflected until max_depth, one explicit-stack branch at a time.
+    let p = write_scene(
+        "corridor",
+        CORRIDOR,
+        &camera([0.0, 0.0, 0.0], [1.0, 0.0, 0.9], 0.001),
+    );
+    let loaded = load_scene(&p, None).unwrap();
+    let settings = distray::render::Settings::from_scene(&loaded.defaults);
+    let cam = Camera::new(&loaded.camera, 1, 1).unwrap();
+    let mut scratch = Scratch::default();
+    let r = render_tile(
+        &loaded.scene,
+        &cam,
+        &settings,
+        Rect {
+            x: 0,
+            y: 0,
+            w: 1,
+            h: 1,
+        },
+        0..1,
+        &mut scratch,
+    );
+    assert_eq!(r.rays, 5000, "every segment up to max_depth is traced");
+    assert_eq!(r.nan_samples, 0);
+    // Perfect mirrors and no light but the (unreached) environment: black.
+    assert_eq!(r.pixels[0].sum, [0.0; 3]);
+    // With a shallower limit nothing changes but the ray count.
+    let mut s2 = settings;
+    s2.max_depth = 1000;
+    let r2 = render_tile(
+        &loaded.scene,
+        &cam,
+        &s2,
+        Rect {
+            x: 0,
+            y: 0,
+            w: 1,
+            h: 1,
+        },
+        0..1,
+        &mut scratch,
+    );
+    assert_eq!(r2.rays, 1000);
+}
+
+fn mesh_scene(objects: &str) -> String {
+    let d = temp_dir("mesh");
+    std::fs::write(
+        d.join("tri.obj"),
+        "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n",
+    )
+    .unwrap();
+    std::fs::copy(d.join("tri.obj"), d.join("other.obj")).unwrap();
+    std::fs::write(
+        d.join("camera.toml"),
+        camera([0.0, 0.0, 5.0], [0.0, 0.0, 0.0], 40.0),
+    )
+    .unwrap();
+    let scene = format!(
+        "camera = \"camera.toml\"\n[materials.m]\ntype = \"diffuse\"\n[meshes.square]\nfile = \"tri.obj\"\n{objects}"
+    );
+    let p = d.join("scene.toml");
+    std::fs::write(&p, scene).unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn instances_share_one_mesh_and_are_transformed() {
+    let p = mesh_scene(
+        r#"
+[[objects]]
+type = "mesh"
+mesh = "square"
+material = "m"
+transform = [{ translate = [-3, 0, 0] }]
+
+[[objects]]
+type = "mesh"
+mesh = "square"
+material = "m"
+transform = [{ scale = 0.5 }, { rotate = { axis = [0, 1, 0], degrees = 90 } }, { translate = [3, 0, 0] }]
+
+[[objects]]
+type = "mesh"
+file = "other.obj"
+material = "m"
+transform = [{ translate = [0, 0, -2] }]
+"#,
+    );
+    let loaded = load_scene(std::path::Path::new(&p), None).unwrap();
+    let i = &loaded.scene.info;
+    assert_eq!(
+        (i.distinct_meshes, i.instanced_meshes, i.instances),
+        (2, 1, 2)
+    );
+    assert_eq!((i.unique_triangles, i.instanced_triangles), (4, 6));
+    let s = &loaded.scene;
+    // The first instance: the square moved to x = -3, facing +z.
+    let h = s
+        .intersect(&Ray::new(
+            Vec3::new(-3.5, 0.5, 5.0),
+            Vec3::new(0.0, 0.0, -1.0),
+            f32::INFINITY,
+        ))
+        .unwrap();
+    assert!((h.t - 5.0).abs() < 1e-5 && (h.ng - Vec3::Z).length() < 1e-6);
+    // The second: half size, turned to face +x, at x = 3. Seen edge-on from +z it is missed
+    // at y = 0.6 (outside its half size) and hit from +x.
+    assert!(
+        s.intersect(&Ray::new(
+            Vec3::new(3.0, 0.6, 5.0),
+            Vec3::new(0.0, 0.0, -1.0),
+            f32::INFINITY
+        ))
+        .is_none()
+    );
+    let h = s
+        .intersect(&Ray::new(
+            Vec3::new(10.0, 0.2, 0.2),
+            Vec3::new(-1.0, 0.0, 0.0),
+            f32::INFINITY,
+        ))
+        .unwrap();
+    assert!(
+        (h.t - 7.0).abs() < 1e-5 && (h.ng - Vec3::X).length() < 1e-5,
+        "{h:?}"
+    );
+    // The single-use mesh is baked in world space, at z = -2.
+    let h = s
+        .intersect(&Ray::new(
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::new(0.0, 0.0, -1.0),
+            f32::INFINITY,
+        ))
+        .unwrap();
+    assert!((h.t - 7.0).abs() < 1e-5);
+    assert_eq!(s.objects[h.object as usize].name, "mesh#2");
+}
+
+#[test]
+fn every_shape_takes_a_transform() {
+    let p = mesh_scene(
+        r#"
+[[objects]]
+type = "sphere"
+radius = 1
+material = "m"
+transform = [{ scale = [2, 1, 1] }, { translate = [0, 5, 0] }]
+
+[[objects]]
+type = "quad"
+material = "m"
+transform = [{ rotate = { axis = [1, 0, 0], degrees = -90 } }, { translate = [0, -5, 0] }]
+
+[[objects]]
+type = "plane"
+normal = [0, 0, 1]
+material = "m"
+transform = [{ matrix = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -10], [0, 0, 0, 1]] }]
+"#,
+    );
+    let loaded = load_scene(std::path::Path::new(&p), None).unwrap();
+    let s = &loaded.scene;
+    // The ellipsoid reaches x = ±2 at y = 5.
+    let h = s
+        .intersect(&Ray::new(
+            Vec3::new(10.0, 5.0, 0.0),
+            Vec3::new(-1.0, 0.0, 0.0),
+            f32::INFINITY,
+        ))
+        .unwrap();
+    assert!((h.t - 8.0).abs() < 1e-5);
+    // The quad [-1,1]² turned to face +y, at y = -5.
+    let h = s
+        .intersect(&Ray::new(
+            Vec3::new(0.5, 0.0, 0.5),
+            Vec3::new(0.0, -1.0, 0.0),
+            f32::INFINITY,
+        ))
+        .unwrap();
+    assert!(
+        (h.t - 5.0).abs() < 1e-5 && (h.ng - Vec3::Y).length() < 1e-5,
+        "{h:?}"
+    );
+    // The plane moved to z = -10.
+    let h = s
+        .intersect(&Ray::new(
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, -1.0),
+            f32::INFINITY,
+        ))
+        .unwrap();
+    assert!((h.t - 10.0).abs() < 1e-5);
+}

@@ -1,0 +1,181 @@
+//! Bad scene and camera files are rejected with the file, the line and what is wrong.
+mod common;
+use common::*;
+use distray::scene::load_scene;
+
+fn error_of(scene: &str) -> String {
+    let p = write_scene(
+        "err",
+        scene,
+        &camera([0.0, 0.0, 5.0], [0.0, 0.0, 0.0], 40.0),
+    );
+    match load_scene(&p, None) {
+        Ok(_) => panic!("expected an error for:\n{scene}"),
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(
+                msg.contains("scene.toml"),
+                "the message names the file: {msg}"
+            );
+            msg
+        }
+    }
+}
+
+const MAT: &str = "[materials.m]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n";
+
+#[test]
+fn unknown_and_misplaced_keys_name_their_line() {
+    // Line numbers count the `camera = ...` line that write_scene puts first.
+    let msg = error_of(&format!(
+        "{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\nradus = 2\n"
+    ));
+    assert!(
+        msg.contains("scene.toml:9:") && msg.contains("radus"),
+        "{msg}"
+    );
+    let msg = error_of(&format!(
+        "{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\ncorner = [0, 0, 0]\n"
+    ));
+    assert!(
+        msg.contains("scene.toml:5:") && msg.contains("corner"),
+        "{msg}"
+    );
+    let msg = error_of(
+        "[materials.m]\ntype = \"diffuse\"\nroughness = 0.5\n[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n",
+    );
+    assert!(
+        msg.contains("scene.toml:2:") && msg.contains("roughness"),
+        "{msg}"
+    );
+    let msg = error_of("[render]\nwidht = 3\n");
+    assert!(
+        msg.contains("scene.toml:3:") && msg.contains("widht"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn bad_references_and_values_are_named() {
+    let msg = error_of("[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"nope\"\n");
+    assert!(
+        msg.contains("scene.toml:2:") && msg.contains("nope"),
+        "{msg}"
+    );
+    let msg = error_of(&format!(
+        "{MAT}[[objects]]\ntype = \"sphere\"\nradius = -1\nmaterial = \"m\"\n"
+    ));
+    assert!(
+        msg.contains("scene.toml:5:") && msg.contains("radius"),
+        "{msg}"
+    );
+    let msg = error_of(&format!(
+        "{MAT}[[objects]]\ntype = \"mesh\"\nfile = \"missing.obj\"\nmaterial = \"m\"\n"
+    ));
+    assert!(
+        msg.contains("scene.toml:5:") && msg.contains("missing.obj"),
+        "{msg}"
+    );
+    let msg = error_of(
+        "[materials.m]\ntype = \"diffuse\"\nalbedo = [1.5, 0, 0]\n[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n",
+    );
+    assert!(msg.contains("albedo"), "{msg}");
+    let msg = error_of(&format!(
+        "{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\ntransform = [{{ scale = [1, 0, 1] }}]\n"
+    ));
+    assert!(msg.contains("singular"), "{msg}");
+    let msg = error_of(&format!(
+        "{MAT}[[objects]]\ntype = \"plane\"\nnormal = [0, 1, 0]\nmaterial = \"m\"\nemission = [1, 1, 1]\n"
+    ));
+    assert!(msg.contains("plane"), "{msg}");
+    let msg = error_of("[render]\nintegrator = \"bdpt\"\n");
+    assert!(
+        msg.contains("scene.toml:3:") && msg.contains("bdpt"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn camera_files_are_checked_too() {
+    let d = temp_dir("camera-err");
+    std::fs::write(
+        d.join("camera.toml"),
+        "position = [0, 0, 5]\nlook_at = [0, 0, 0]\nup = [0, 1, 0]\nfov = 40\nfov_axes = \"x\"\n",
+    )
+    .unwrap();
+    std::fs::write(d.join("scene.toml"), format!("camera = \"camera.toml\"\n{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n")).unwrap();
+    let msg = load_scene(&d.join("scene.toml"), None)
+        .err()
+        .expect("error")
+        .to_string();
+    assert!(
+        msg.contains("camera.toml:5:") && msg.contains("fov_axes"),
+        "{msg}"
+    );
+    let msg = load_scene(&d.join("scene.toml"), Some(&d.join("nocamera.toml")))
+        .err()
+        .expect("error")
+        .to_string();
+    assert!(msg.contains("nocamera.toml"), "{msg}");
+}
+
+#[test]
+fn the_cli_reports_errors_without_panicking() {
+    let bin = env!("CARGO_BIN_EXE_distray");
+    let p = write_scene(
+        "cli-err",
+        "[[objects]]\ntype = \"cube\"\n",
+        &camera([0.0, 0.0, 5.0], [0.0, 0.0, 0.0], 40.0),
+    );
+    let out = std::process::Command::new(bin)
+        .args(["render", "--quiet"])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("scene.toml:3:") && err.contains("cube") && !err.contains("panicked"),
+        "{err}"
+    );
+    // An unwritable output path.
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell.toml");
+    let out = std::process::Command::new(bin)
+        .args([
+            "render",
+            scene,
+            "--quiet",
+            "--size",
+            "8x8",
+            "--spp",
+            "1",
+            "-o",
+            "/nonexistent-dir/x.png",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("/nonexistent-dir/x.png") && !err.contains("panicked"),
+        "{err}"
+    );
+    // Bad flags.
+    for args in [
+        vec!["--size", "0x4"],
+        vec!["--spp", "0"],
+        vec!["--threads", "0"],
+        vec!["-o", "x.tiff"],
+    ] {
+        let out = std::process::Command::new(bin)
+            .args(["render", scene, "--quiet"])
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_ne!(out.status.code(), Some(0), "{args:?}");
+        assert!(
+            !String::from_utf8_lossy(&out.stderr).contains("panicked"),
+            "{args:?}"
+        );
+    }
+}
