@@ -18,7 +18,10 @@ fn the_cornell_box_matches_mitsuba_within_noise() {
     let reference = read_image(&std::path::Path::new(data).join("cornell_mitsuba.exr")).unwrap();
     let ref_var = read_image(&std::path::Path::new(data).join("cornell_mitsuba_var.exr")).unwrap();
     let scene = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell.toml"));
-    let spp: u32 = std::env::var("DISTRAY_GOLDEN_SPP").ok().and_then(|s| s.parse().ok()).unwrap_or(32);
+    let spp: u32 = std::env::var("DISTRAY_GOLDEN_SPP")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(32);
     let (_, s, film, stats) = render(scene, 2, |s| s.spp = spp);
     assert_eq!((s.width, s.height), (reference.width, reference.height));
     assert_eq!(stats.nan_samples, 0);
@@ -50,10 +53,10 @@ fn the_cornell_box_matches_mitsuba_within_noise() {
             }
         }
     }
-    for (i, p) in film.image(s.spp).pixels.iter().enumerate() {
-        for c in 0..3 {
-            let r = reference.pixels[i][c] as f64;
-            rel_mse += (p[c] as f64 - r).powi(2) / (r * r + 1e-2);
+    for (p, r) in film.image(s.spp).pixels.iter().zip(&reference.pixels) {
+        for (&a, &b) in p.iter().zip(r) {
+            let b = b as f64;
+            rel_mse += (a as f64 - b).powi(2) / (b * b + 1e-2);
         }
     }
     rel_mse /= (s.width * s.height * 3) as f64;
@@ -65,7 +68,15 @@ fn the_cornell_box_matches_mitsuba_within_noise() {
         worst.2,
         worst.3
     );
-    assert!(worst.0.abs() < 5.0, "a block differs from Mitsuba by {:.2}σ", worst.0);
+    assert!(
+        worst.0.abs() < 5.0,
+        "a block differs from Mitsuba by {:.2}σ",
+        worst.0
+    );
     // Unbiased agreement gives a mean z² near 1; a systematic error anywhere inflates it.
-    assert!(z2 / (blocks as f64) < 2.0, "mean block z² {:.3}", z2 / blocks as f64);
+    assert!(
+        z2 / (blocks as f64) < 2.0,
+        "mean block z² {:.3}",
+        z2 / blocks as f64
+    );
 }

@@ -5,8 +5,16 @@
 use super::triangle::{TriHit, WatertightRay};
 use crate::mesh::MeshData;
 use glam::{Vec2, Vec3, Vec3A};
+
+#[inline(always)]
+fn wr_origin(wr: &WatertightRay) -> Vec3A {
+    wr.origin()
+}
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
+
+/// Meshes with fewer triangles than this get obvhs's slowest, best build.
+const SLOW_BUILD_BELOW: usize = 100_000;
 
 /// A mesh ready for tracing, shared by all its instances.
 pub struct Mesh {
@@ -50,9 +58,16 @@ impl Mesh {
         let (bvh, tris, order, bounds) = if prims.is_empty() {
             (CwBvh::default(), Vec::new(), Vec::new(), Aabb::empty())
         } else {
+            // Small meshes get the best tree; large ones a tree as good as Embree's in about
+            // its build time.
+            let params = if prims.len() < SLOW_BUILD_BELOW {
+                obvhs::BvhBuildParams::slow_build()
+            } else {
+                obvhs::BvhBuildParams::medium_build()
+            };
             let bvh = obvhs::cwbvh::builder::build_cwbvh_from_tris(
                 &prims,
-                obvhs::BvhBuildParams::medium_build(),
+                params,
                 &mut std::time::Duration::default(),
             );
             let order: Vec<u32> = bvh
@@ -93,11 +108,25 @@ impl Mesh {
             return None;
         }
         let wr = WatertightRay::new(o, d);
+        match wr.kz {
+            0 => self.intersect_k::<0>(&wr, d, tmax),
+            1 => self.intersect_k::<1>(&wr, d, tmax),
+            _ => self.intersect_k::<2>(&wr, d, tmax),
+        }
+    }
+
+    #[inline(always)]
+    fn intersect_k<const KZ: usize>(
+        &self,
+        wr: &WatertightRay,
+        d: Vec3A,
+        tmax: f32,
+    ) -> Option<MeshHit> {
         let mut best: Option<(u32, TriHit)> = None;
-        let ray = obvhs::ray::Ray::new(o, d, 0.0, tmax);
+        let ray = obvhs::ray::Ray::new(wr_origin(wr), d, 0.0, tmax);
         let mut hit = obvhs::ray::RayHit::none();
         self.bvh.ray_traverse(ray, &mut hit, |r, id| {
-            match wr.intersect(&self.tris[id], r.tmax) {
+            match wr.intersect_k::<KZ>(&self.tris[id], r.tmax) {
                 Some(h) => {
                     best = Some((id as u32, h));
                     h.t
@@ -120,9 +149,18 @@ impl Mesh {
             return false;
         }
         let wr = WatertightRay::new(o, d);
-        let ray = obvhs::ray::Ray::new(o, d, 0.0, tmax);
+        match wr.kz {
+            0 => self.occluded_k::<0>(&wr, d, tmax),
+            1 => self.occluded_k::<1>(&wr, d, tmax),
+            _ => self.occluded_k::<2>(&wr, d, tmax),
+        }
+    }
+
+    #[inline(always)]
+    fn occluded_k<const KZ: usize>(&self, wr: &WatertightRay, d: Vec3A, tmax: f32) -> bool {
+        let ray = obvhs::ray::Ray::new(wr_origin(wr), d, 0.0, tmax);
         !self.bvh.ray_traverse_miss(ray, |r, id| {
-            wr.intersect(&self.tris[id], r.tmax)
+            wr.intersect_k::<KZ>(&self.tris[id], r.tmax)
                 .map_or(f32::INFINITY, |h| h.t)
         })
     }

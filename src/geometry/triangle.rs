@@ -2,13 +2,16 @@
 //! uses: the ray is made the +z axis by a permutation and a shear computed once per ray, and
 //! the three edge functions are evaluated in 2D. Edges shared by two triangles are never
 //! missed by both; when an edge function is exactly zero it is recomputed in f64.
-use glam::Vec3A;
+use glam::{Vec3A, Vec3Swizzles};
 
-/// Per-ray precomputation: the permutation and shear.
+/// Per-ray precomputation: the permutation and shear. The permutation makes the ray's
+/// dominant axis `z`; it is applied with fixed swizzles chosen by [`WatertightRay::kz`], so
+/// the hot loop never indexes vectors dynamically.
 #[derive(Clone, Copy, Debug)]
 pub struct WatertightRay {
     o: Vec3A,
-    k: [usize; 3],
+    /// The dominant axis of the direction: 0, 1 or 2.
+    pub kz: usize,
     s: [f32; 3],
 }
 
@@ -18,6 +21,16 @@ pub struct TriHit {
     pub t: f32,
     pub b1: f32,
     pub b2: f32,
+}
+
+/// Rotates the axes so that `KZ` becomes `z`: `(kx, ky, kz) = (KZ+1, KZ+2, KZ) mod 3`.
+#[inline(always)]
+fn permute<const KZ: usize>(v: Vec3A) -> Vec3A {
+    match KZ {
+        0 => v.yzx(),
+        1 => v.zxy(),
+        _ => v,
+    }
 }
 
 impl WatertightRay {
@@ -30,49 +43,63 @@ impl WatertightRay {
         } else {
             2
         };
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if d[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
+        let kx = (kz + 1) % 3;
+        let ky = (kx + 1) % 3;
         let sz = 1.0 / d[kz];
         WatertightRay {
             o,
-            k: [kx, ky, kz],
+            kz,
             s: [-d[kx] * sz, -d[ky] * sz, sz],
         }
+    }
+
+    /// The ray origin.
+    #[inline(always)]
+    pub fn origin(&self) -> Vec3A {
+        self.o
     }
 
     /// Intersects the triangle `v`, accepting hits with `0 < t < tmax`.
     #[inline]
     pub fn intersect(&self, v: &[Vec3A; 3], tmax: f32) -> Option<TriHit> {
-        let [kx, ky, kz] = self.k;
+        match self.kz {
+            0 => self.intersect_k::<0>(v, tmax),
+            1 => self.intersect_k::<1>(v, tmax),
+            _ => self.intersect_k::<2>(v, tmax),
+        }
+    }
+
+    /// [`WatertightRay::intersect`] for a ray whose dominant axis is `KZ` (must equal `kz`).
+    #[inline(always)]
+    pub fn intersect_k<const KZ: usize>(&self, v: &[Vec3A; 3], tmax: f32) -> Option<TriHit> {
         let [sx, sy, sz] = self.s;
-        let p0 = v[0] - self.o;
-        let p1 = v[1] - self.o;
-        let p2 = v[2] - self.o;
-        let (p0z, p1z, p2z) = (p0[kz], p1[kz], p2[kz]);
-        let (p0x, p0y) = (p0[kx] + sx * p0z, p0[ky] + sy * p0z);
-        let (p1x, p1y) = (p1[kx] + sx * p1z, p1[ky] + sy * p1z);
-        let (p2x, p2y) = (p2[kx] + sx * p2z, p2[ky] + sy * p2z);
+        let p0 = permute::<KZ>(v[0] - self.o);
+        let p1 = permute::<KZ>(v[1] - self.o);
+        let p2 = permute::<KZ>(v[2] - self.o);
+        let (p0x, p0y) = (p0.x + sx * p0.z, p0.y + sy * p0.z);
+        let (p1x, p1y) = (p1.x + sx * p1.z, p1.y + sy * p1.z);
+        let (p2x, p2y) = (p2.x + sx * p2.z, p2.y + sy * p2.z);
         let mut e0 = p1x * p2y - p1y * p2x;
         let mut e1 = p2x * p0y - p2y * p0x;
         let mut e2 = p0x * p1y - p0y * p1x;
+        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+            return None;
+        }
         if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
             let f =
                 |a: f32, b: f32, c: f32, d: f32| (a as f64 * b as f64 - c as f64 * d as f64) as f32;
             e0 = f(p1x, p2y, p1y, p2x);
             e1 = f(p2x, p0y, p2y, p0x);
             e2 = f(p0x, p1y, p0y, p1x);
-        }
-        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
-            return None;
+            if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+                return None;
+            }
         }
         let det = e0 + e1 + e2;
         if det == 0.0 {
             return None;
         }
-        let t_scaled = (e0 * p0z + e1 * p1z + e2 * p2z) * sz;
+        let t_scaled = (e0 * p0.z + e1 * p1.z + e2 * p2.z) * sz;
         if det < 0.0 && (t_scaled >= 0.0 || t_scaled < tmax * det) {
             return None;
         }

@@ -366,7 +366,7 @@ mod tests {
     #[test]
     fn random_inputs_never_produce_nan() {
         let mut rng = Pcg32::new(100, 7);
-        let mut graze = |rng: &mut Pcg32| {
+        let graze = |rng: &mut Pcg32| {
             let mut w = rng.next_dir();
             if rng.next_f32() < 0.33 {
                 w.z *= 1e-6;
