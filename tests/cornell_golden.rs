@@ -26,33 +26,14 @@ fn the_cornell_box_matches_mitsuba_within_noise() {
     assert_eq!((s.width, s.height), (reference.width, reference.height));
     assert_eq!(stats.nan_samples, 0);
 
-    let mut worst = (0.0f64, 0, 0, 0);
-    let (mut rel_mse, mut z2) = (0.0f64, 0.0f64);
-    let mut blocks = 0;
-    for by in (0..s.height).step_by(BLOCK as usize) {
-        for bx in (0..s.width).step_by(BLOCK as usize) {
-            for c in 0..3 {
-                let (mut diff, mut var) = (0.0f64, 0.0f64);
-                let mut n = 0.0;
-                for y in by..by + BLOCK {
-                    for x in bx..bx + BLOCK {
-                        let i = (y * s.width + x) as usize;
-                        let (m, v) = mean_and_var(&film, s.spp, i, c);
-                        let r = reference.pixels[i][c] as f64;
-                        diff += m - r;
-                        var += v + ref_var.pixels[i][c] as f64;
-                        n += 1.0;
-                    }
-                }
-                let z = (diff / n) / (var.sqrt() / n);
-                z2 += z * z;
-                blocks += 1;
-                if z.abs() > worst.0.abs() {
-                    worst = (z, bx, by, c);
-                }
-            }
-        }
-    }
+    let (worst, mean_z2) = block_agreement(
+        s.width,
+        s.height,
+        BLOCK,
+        |i, c| mean_and_var(&film, s.spp, i, c),
+        |i, c| (reference.pixels[i][c] as f64, ref_var.pixels[i][c] as f64),
+    );
+    let mut rel_mse = 0.0f64;
     for (p, r) in film.image(s.spp).pixels.iter().zip(&reference.pixels) {
         for (&a, &b) in p.iter().zip(r) {
             let b = b as f64;
@@ -61,12 +42,8 @@ fn the_cornell_box_matches_mitsuba_within_noise() {
     }
     rel_mse /= (s.width * s.height * 3) as f64;
     eprintln!(
-        "cornell vs mitsuba at {spp} spp: relMSE {rel_mse:.3e}, mean block z² {:.3} over {blocks} blocks, worst z {:.2} at block ({}, {}) channel {}",
-        z2 / blocks as f64,
-        worst.0,
-        worst.1,
-        worst.2,
-        worst.3
+        "cornell vs mitsuba at {spp} spp: relMSE {rel_mse:.3e}, mean block z² {mean_z2:.3}, worst z {:.2} at block ({}, {}) channel {}",
+        worst.0, worst.1, worst.2, worst.3
     );
     assert!(
         worst.0.abs() < 5.0,
@@ -74,9 +51,5 @@ fn the_cornell_box_matches_mitsuba_within_noise() {
         worst.0
     );
     // Unbiased agreement gives a mean z² near 1; a systematic error anywhere inflates it.
-    assert!(
-        z2 / (blocks as f64) < 2.0,
-        "mean block z² {:.3}",
-        z2 / blocks as f64
-    );
+    assert!(mean_z2 < 2.0, "mean block z² {mean_z2:.3}");
 }

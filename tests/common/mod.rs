@@ -60,3 +60,48 @@ pub fn mean_and_var(film: &Film, spp: u32, i: usize, c: usize) -> (f64, f64) {
     let var = ((p.sum_sq[c] / n - m * m).max(0.0)) * n / (n - 1.0).max(1.0);
     (m, var / n)
 }
+
+/// Agreement of two estimates of one image, in `block`×`block` pixel blocks: for every block
+/// and channel, z = (mean of A − mean of B) / σ, with σ² from both estimates' variances of the
+/// mean. Returns (the worst |z| with its block and channel, the mean z²).
+/// `a` and `b` give each pixel's (mean, variance of the mean) for a channel.
+pub fn block_agreement(
+    width: u32,
+    height: u32,
+    block: u32,
+    a: impl Fn(usize, usize) -> (f64, f64),
+    b: impl Fn(usize, usize) -> (f64, f64),
+) -> ((f64, u32, u32, usize), f64) {
+    let mut worst = (0.0f64, 0, 0, 0);
+    let (mut z2, mut n_blocks) = (0.0f64, 0usize);
+    for by in (0..height).step_by(block as usize) {
+        for bx in (0..width).step_by(block as usize) {
+            for c in 0..3 {
+                let (mut diff, mut var, mut n) = (0.0f64, 0.0f64, 0.0f64);
+                for y in by..(by + block).min(height) {
+                    for x in bx..(bx + block).min(width) {
+                        let i = (y * width + x) as usize;
+                        let (ma, va) = a(i, c);
+                        let (mb, vb) = b(i, c);
+                        diff += ma - mb;
+                        var += va + vb;
+                        n += 1.0;
+                    }
+                }
+                let z = if var > 0.0 {
+                    diff / var.sqrt()
+                } else if diff.abs() < 1e-9 * n {
+                    0.0
+                } else {
+                    f64::INFINITY
+                };
+                z2 += z * z;
+                n_blocks += 1;
+                if z.abs() > worst.0.abs() {
+                    worst = (z, bx, by, c);
+                }
+            }
+        }
+    }
+    (worst, z2 / n_blocks as f64)
+}

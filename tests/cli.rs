@@ -1,0 +1,97 @@
+//! `distray info` and `distray diff` through the binary.
+mod common;
+use common::*;
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_distray"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn info_reports_what_the_scene_uses() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell.toml");
+    let (code, out, err) = run(&["info", scene, "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["objects"], 8);
+    assert_eq!(v["mesh_objects"], 8);
+    assert_eq!(v["unique_triangles"], 36); // 6 quads of 2 and 2 boxes of 12
+    assert_eq!(v["area_lights"], 1);
+    assert_eq!(v["point_lights"], 0);
+    assert_eq!(v["materials"].as_array().unwrap().len(), 3);
+    let (code, out, _) = run(&["info", scene]);
+    assert_eq!(code, 0);
+    assert!(out.contains("36 stored") && out.contains("1 area"), "{out}");
+}
+
+#[test]
+fn diff_compares_renders_and_files() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell.toml");
+    let d = temp_dir("cli-diff");
+    let a = d.join("a.exr");
+    let b = d.join("b.exr");
+    let stats = d.join("stats.json");
+    for (out, seed) in [(&a, "1"), (&b, "2")] {
+        let (code, _, err) = run(&[
+            "render",
+            scene,
+            "--quiet",
+            "--size",
+            "32x32",
+            "--spp",
+            "4",
+            "--seed",
+            seed,
+            "--stats",
+            stats.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(
+            err.contains("M samples/s") && err.contains("NaN/Inf samples discarded"),
+            "{err}"
+        );
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    for key in [
+        "seconds",
+        "load_seconds",
+        "width",
+        "height",
+        "spp",
+        "camera_samples",
+        "rays",
+        "samples_per_second",
+        "nan_samples",
+        "threads",
+        "transport",
+        "integrator",
+    ] {
+        assert!(s.get(key).is_some(), "stats lack {key}");
+    }
+    assert_eq!(s["camera_samples"], 32 * 32 * 4);
+    assert_eq!(s["transport"], "local");
+    let (code, out, _) = run(&["diff", a.to_str().unwrap(), a.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["bit_identical"], true);
+    assert_eq!(v["rmse"], 0.0);
+    let (code, out, _) = run(&["diff", a.to_str().unwrap(), b.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["bit_identical"], false);
+    assert!(v["rmse"].as_f64().unwrap() > 0.0 && v["rel_mse"].as_f64().unwrap() > 0.0);
+    let (code, _, err) = run(&["diff", a.to_str().unwrap(), "/nonexistent.exr"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("/nonexistent.exr"), "{err}");
+}
