@@ -233,3 +233,65 @@ transform = [{ matrix = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -10], [0, 0, 0, 1
         .unwrap();
     assert!((h.t - 10.0).abs() < 1e-5);
 }
+
+fn emitter_scene(two_sided: bool) -> std::path::PathBuf {
+    let body = format!(
+        r#"
+[render]
+width = 4
+height = 4
+spp = 1
+max_depth = 1
+
+[materials.m]
+type = "diffuse"
+
+[[objects]]
+type = "quad"
+corner = [-1, 0, -1]
+edge_u = [0, 0, 2]
+edge_v = [2, 0, 0]
+material = "m"
+emission = [2, 3, 4]
+two_sided = {two_sided}
+"#
+    );
+    write_scene(
+        "emitter",
+        &body,
+        &camera([0.0, 5.0, 0.1], [0.0, 0.0, 0.0], 5.0),
+    )
+}
+
+#[test]
+fn emission_is_one_sided_unless_asked() {
+    // edge_u × edge_v = (0,0,2) × (2,0,0) = (0,4,0): the front faces +y, towards the camera.
+    let front = |two_sided: bool, from_below: bool| {
+        let p = emitter_scene(two_sided);
+        let loaded = load_scene(&p, None).unwrap();
+        let mut desc = loaded.camera;
+        if from_below {
+            desc.position = [0.0, -5.0, 0.1];
+        }
+        let settings = distray::render::Settings::from_scene(&loaded.defaults);
+        let cam = Camera::new(&desc, 4, 4).unwrap();
+        let mut scratch = Scratch::default();
+        let r = render_tile(
+            &loaded.scene,
+            &cam,
+            &settings,
+            Rect {
+                x: 0,
+                y: 0,
+                w: 4,
+                h: 4,
+            },
+            0..1,
+            &mut scratch,
+        );
+        r.pixels.iter().map(|p| p.sum).collect::<Vec<_>>()
+    };
+    assert!(front(false, false).iter().all(|s| *s == [2.0, 3.0, 4.0]));
+    assert!(front(false, true).iter().all(|s| *s == [0.0; 3]));
+    assert!(front(true, true).iter().all(|s| *s == [2.0, 3.0, 4.0]));
+}

@@ -313,10 +313,24 @@ impl<'a> Builder<'a> {
                             .as_ref()
                             .or_else(|| shared.get(path).map(|m| &m.data))
                             .expect("loaded");
+                        let nt = xf.inverse().matrix3.transpose();
                         let tris: Vec<[Vec3; 3]> = data
                             .triangles
                             .iter()
-                            .map(|t| t.map(|k| xf.transform_point3(data.positions[k as usize])))
+                            .map(|t| {
+                                let mut v =
+                                    t.map(|k| xf.transform_point3(data.positions[k as usize]));
+                                // With vertex normals the front face follows them (as in
+                                // Scene::intersect), so the light's sampled side must too.
+                                if let Some(n) = &data.normals {
+                                    let avg: Vec3 = t.iter().map(|&k| n[k as usize]).sum();
+                                    let avg = Vec3::from(nt * Vec3A::from(avg));
+                                    if (v[1] - v[0]).cross(v[2] - v[0]).dot(avg) < 0.0 {
+                                        v.swap(1, 2);
+                                    }
+                                }
+                                v
+                            })
                             .collect();
                         let pick = Distribution1D::new(
                             tris.iter()
