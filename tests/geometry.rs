@@ -295,3 +295,40 @@ fn emission_is_one_sided_unless_asked() {
     assert!(front(false, true).iter().all(|s| *s == [0.0; 3]));
     assert!(front(true, true).iter().all(|s| *s == [2.0, 3.0, 4.0]));
 }
+
+#[test]
+fn mirroring_transforms_keep_the_front_face_for_baked_and_instanced_meshes() {
+    let p = mesh_scene(
+        r#"
+[[objects]]
+type = "mesh"
+mesh = "square"
+material = "m"
+transform = [{ scale = [-1, 1, 1] }, { translate = [-3, 0, 0] }]
+
+[[objects]]
+type = "mesh"
+mesh = "square"
+material = "m"
+transform = [{ translate = [3, 0, 0] }]
+
+[[objects]]
+type = "mesh"
+file = "other.obj"
+material = "m"
+transform = [{ scale = [-1, 1, 1] }]
+"#,
+    );
+    let loaded = load_scene(std::path::Path::new(&p), None).unwrap();
+    let s = &loaded.scene;
+    for x in [-3.0, 0.0, 3.0] {
+        let h = s
+            .intersect(&Ray::new(
+                Vec3::new(x + 0.2, 0.3, 5.0),
+                Vec3::new(0.0, 0.0, -1.0),
+                f32::INFINITY,
+            ))
+            .unwrap();
+        assert!((h.ng - Vec3::Z).length() < 1e-6, "x = {x}: {:?}", h.ng);
+    }
+}

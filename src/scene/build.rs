@@ -320,6 +320,9 @@ impl<'a> Builder<'a> {
                             .map(|t| {
                                 let mut v =
                                     t.map(|k| xf.transform_point3(data.positions[k as usize]));
+                                if xf.matrix3.determinant() < 0.0 {
+                                    v.swap(1, 2);
+                                }
                                 // With vertex normals the front face follows them (as in
                                 // Scene::intersect), so the light's sampled side must too.
                                 if let Some(n) = &data.normals {
@@ -597,9 +600,13 @@ impl MergedMesh {
                 .get_or_insert_with(Vec::new)
                 .extend_from_slice(uv);
         }
-        self.data
-            .triangles
-            .extend(m.triangles.iter().map(|t| t.map(|k| k + base)));
+        // A mirroring transform reverses the winding; swap two corners so that the front
+        // face stays the one the normal transform (inverse transpose) maps, as for instances.
+        let mirrored = xf.matrix3.determinant() < 0.0;
+        self.data.triangles.extend(m.triangles.iter().map(|t| {
+            let t = t.map(|k| k + base);
+            if mirrored { [t[0], t[2], t[1]] } else { t }
+        }));
         self.objects
             .extend(std::iter::repeat_n(object, m.triangles.len()));
     }
