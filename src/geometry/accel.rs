@@ -5,9 +5,9 @@ use super::plane::Plane;
 use super::quad::Quad;
 use super::ray::Ray;
 use super::sphere::Sphere;
+use super::wide::{BoxRay, Visit, WideBvh};
 use glam::{Affine3A, Vec2, Vec3A};
 use obvhs::aabb::Aabb;
-use obvhs::cwbvh::CwBvh;
 use std::sync::Arc;
 
 /// A placed mesh. Instances of one mesh share its memory through the `Arc`.
@@ -78,7 +78,8 @@ pub struct Accel {
     /// In BVH leaf order.
     pub prims: Vec<TopPrim>,
     pub planes: Vec<(Plane, u32)>,
-    bvh: CwBvh,
+    /// obvhs's CWBVH over `prims`, decoded for traversal; empty for linear scans.
+    bvh: WideBvh,
     pub build_seconds: f64,
 }
 
@@ -89,7 +90,7 @@ impl Accel {
             return Accel {
                 prims,
                 planes,
-                bvh: CwBvh::default(),
+                bvh: WideBvh::default(),
                 build_seconds: 0.0,
             };
         }
@@ -97,7 +98,7 @@ impl Accel {
             return Accel {
                 prims,
                 planes,
-                bvh: CwBvh::default(),
+                bvh: WideBvh::default(),
                 build_seconds: 0.0,
             };
         }
@@ -121,7 +122,7 @@ impl Accel {
         Accel {
             prims,
             planes,
-            bvh,
+            bvh: WideBvh::new(&bvh),
             build_seconds: start.elapsed().as_secs_f64(),
         }
     }
@@ -143,7 +144,7 @@ impl Accel {
         if self.prims.is_empty() {
             return best;
         }
-        if self.bvh.nodes.is_empty() {
+        if self.bvh.is_empty() {
             for id in 0..self.prims.len() {
                 let cur = Ray { tmax, ..*ray };
                 if let Some(h) = self.intersect_prim(id, &cur) {
@@ -153,21 +154,14 @@ impl Accel {
             }
             return best;
         }
-        let mut hit = obvhs::ray::RayHit::none();
-        let bray = obvhs::ray::Ray::new(ray.o, ray.d, 0.0, tmax);
-        self.bvh.ray_traverse(bray, &mut hit, |r, id| {
-            match self.intersect_prim(
-                id,
-                &Ray {
-                    tmax: r.tmax,
-                    ..*ray
-                },
-            ) {
+        let bray = BoxRay::new(ray.o, ray.d);
+        self.bvh.traverse(&bray, tmax, |id, tmax| {
+            match self.intersect_prim(id as usize, &Ray { tmax, ..*ray }) {
                 Some(h) => {
                     best = Some(h);
-                    h.t
+                    Visit::Closer(h.t)
                 }
-                None => f32::INFINITY,
+                None => Visit::Continue,
             }
         });
         best
@@ -222,22 +216,20 @@ impl Accel {
         if self.prims.is_empty() {
             return false;
         }
-        if self.bvh.nodes.is_empty() {
+        if self.bvh.is_empty() {
             return (0..self.prims.len()).any(|id| self.occludes(id, ray));
         }
-        !self.bvh.ray_traverse_miss(ray.to_bvh(), |r, id| {
-            if self.occludes(
-                id,
-                &Ray {
-                    tmax: r.tmax,
-                    ..*ray
-                },
-            ) {
-                0.5 * r.tmax
-            } else {
-                f32::INFINITY
-            }
-        })
+        let mut hit = false;
+        self.bvh
+            .traverse(&BoxRay::new(ray.o, ray.d), ray.tmax, |id, tmax| {
+                if self.occludes(id as usize, &Ray { tmax, ..*ray }) {
+                    hit = true;
+                    Visit::Stop
+                } else {
+                    Visit::Continue
+                }
+            });
+        hit
     }
 
     /// The object id of a hit.

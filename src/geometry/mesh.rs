@@ -2,16 +2,11 @@
 //!
 //! Triangle vertices are stored a second time in BVH leaf order, so the hot loop reads them
 //! contiguously; `order` maps a leaf slot back to the file's triangle index for attributes.
-use super::triangle::{TriHit, WatertightRay};
+use super::triangle::{TriHit, TriSoa, WatertightRay};
+use super::wide::{BoxRay, Visit, WideBvh};
 use crate::mesh::MeshData;
 use glam::{Vec2, Vec3, Vec3A};
-
-#[inline(always)]
-fn wr_origin(wr: &WatertightRay) -> Vec3A {
-    wr.origin()
-}
 use obvhs::aabb::Aabb;
-use obvhs::cwbvh::CwBvh;
 
 /// Meshes with fewer triangles than this get obvhs's slowest, best build.
 const SLOW_BUILD_BELOW: usize = 100_000;
@@ -19,11 +14,12 @@ const SLOW_BUILD_BELOW: usize = 100_000;
 /// A mesh ready for tracing, shared by all its instances.
 pub struct Mesh {
     pub data: MeshData,
-    /// Triangle vertices in BVH order.
-    tris: Vec<[Vec3A; 3]>,
+    /// Triangle vertices in BVH order, by coordinate.
+    tris: Vec<TriSoa>,
     /// BVH slot -> triangle index in `data.triangles`.
     order: Vec<u32>,
-    bvh: CwBvh,
+    /// obvhs's CWBVH over `tris`, decoded for traversal.
+    bvh: WideBvh,
     pub bounds: Aabb,
     /// Seconds spent building the BVH.
     pub build_seconds: f64,
@@ -56,7 +52,7 @@ impl Mesh {
             }
         }
         let (bvh, tris, order, bounds) = if prims.is_empty() {
-            (CwBvh::default(), Vec::new(), Vec::new(), Aabb::empty())
+            (WideBvh::default(), Vec::new(), Vec::new(), Aabb::empty())
         } else {
             // Small meshes get the best tree; large ones a tree as good as Embree's in about
             // its build time.
@@ -80,11 +76,11 @@ impl Mesh {
                 .iter()
                 .map(|&p| {
                     let t = &prims[p as usize];
-                    [t.v0, t.v1, t.v2]
+                    TriSoa::new(&[t.v0, t.v1, t.v2])
                 })
                 .collect();
             let bounds = bvh.total_aabb;
-            (bvh, tris, order, bounds)
+            (WideBvh::new(&bvh), tris, order, bounds)
         };
         Mesh {
             data,
@@ -123,15 +119,14 @@ impl Mesh {
         tmax: f32,
     ) -> Option<MeshHit> {
         let mut best: Option<(u32, TriHit)> = None;
-        let ray = obvhs::ray::Ray::new(wr_origin(wr), d, 0.0, tmax);
-        let mut hit = obvhs::ray::RayHit::none();
-        self.bvh.ray_traverse(ray, &mut hit, |r, id| {
-            match wr.intersect_k::<KZ>(&self.tris[id], r.tmax) {
+        let ray = BoxRay::new(wr.origin(), d);
+        self.bvh.traverse(&ray, tmax, |id, tmax| {
+            match wr.intersect_soa_k::<KZ>(&self.tris[id as usize], tmax) {
                 Some(h) => {
-                    best = Some((id as u32, h));
-                    h.t
+                    best = Some((id, h));
+                    Visit::Closer(h.t)
                 }
-                None => f32::INFINITY,
+                None => Visit::Continue,
             }
         });
         best.map(|(slot, h)| MeshHit {
@@ -158,11 +153,20 @@ impl Mesh {
 
     #[inline(always)]
     fn occluded_k<const KZ: usize>(&self, wr: &WatertightRay, d: Vec3A, tmax: f32) -> bool {
-        let ray = obvhs::ray::Ray::new(wr_origin(wr), d, 0.0, tmax);
-        !self.bvh.ray_traverse_miss(ray, |r, id| {
-            wr.intersect_k::<KZ>(&self.tris[id], r.tmax)
-                .map_or(f32::INFINITY, |h| h.t)
-        })
+        let ray = BoxRay::new(wr.origin(), d);
+        let mut hit = false;
+        self.bvh.traverse(&ray, tmax, |id, tmax| {
+            if wr
+                .intersect_soa_k::<KZ>(&self.tris[id as usize], tmax)
+                .is_some()
+            {
+                hit = true;
+                Visit::Stop
+            } else {
+                Visit::Continue
+            }
+        });
+        hit
     }
 
     /// Object-space position, geometric normal (unnormalised, from the winding), shading

@@ -10,6 +10,7 @@ pub mod quad;
 pub mod ray;
 pub mod sphere;
 pub mod triangle;
+pub mod wide;
 
 pub use accel::{Accel, Instance, PrimRef, RawHit, Shape};
 pub use mesh::Mesh;
