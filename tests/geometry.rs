@@ -84,6 +84,11 @@ fn a_thousand_bounce_mirror_corridor_needs_no_recursion() {
     assert_eq!(r2.rays, 1000);
 }
 
+/// The closest hit of the ray from `o` along `d`.
+fn cast(s: &distray::scene::Scene, o: Vec3, d: Vec3) -> Option<distray::scene::SurfaceHit> {
+    s.intersect(&Ray::new(o, d, f32::INFINITY))
+}
+
 fn mesh_scene(objects: &str) -> String {
     let d = temp_dir("mesh");
     std::fs::write(
@@ -137,43 +142,18 @@ transform = [{ translate = [0, 0, -2] }]
     assert_eq!((i.unique_triangles, i.instanced_triangles), (4, 6));
     let s = &loaded.scene;
     // The first instance: the square moved to x = -3, facing +z.
-    let h = s
-        .intersect(&Ray::new(
-            Vec3::new(-3.5, 0.5, 5.0),
-            Vec3::new(0.0, 0.0, -1.0),
-            f32::INFINITY,
-        ))
-        .unwrap();
+    let h = cast(s, Vec3::new(-3.5, 0.5, 5.0), Vec3::new(0.0, 0.0, -1.0)).unwrap();
     assert!((h.t - 5.0).abs() < 1e-5 && (h.ng - Vec3::Z).length() < 1e-6);
     // The second: half size, turned to face +x, at x = 3. Seen edge-on from +z it is missed
     // at y = 0.6 (outside its half size) and hit from +x.
-    assert!(
-        s.intersect(&Ray::new(
-            Vec3::new(3.0, 0.6, 5.0),
-            Vec3::new(0.0, 0.0, -1.0),
-            f32::INFINITY
-        ))
-        .is_none()
-    );
-    let h = s
-        .intersect(&Ray::new(
-            Vec3::new(10.0, 0.2, 0.2),
-            Vec3::new(-1.0, 0.0, 0.0),
-            f32::INFINITY,
-        ))
-        .unwrap();
+    assert!(cast(s, Vec3::new(3.0, 0.6, 5.0), Vec3::new(0.0, 0.0, -1.0)).is_none());
+    let h = cast(s, Vec3::new(10.0, 0.2, 0.2), Vec3::new(-1.0, 0.0, 0.0)).unwrap();
     assert!(
         (h.t - 7.0).abs() < 1e-5 && (h.ng - Vec3::X).length() < 1e-5,
         "{h:?}"
     );
     // The single-use mesh is baked in world space, at z = -2.
-    let h = s
-        .intersect(&Ray::new(
-            Vec3::new(0.0, 0.0, 5.0),
-            Vec3::new(0.0, 0.0, -1.0),
-            f32::INFINITY,
-        ))
-        .unwrap();
+    let h = cast(s, Vec3::new(0.0, 0.0, 5.0), Vec3::new(0.0, 0.0, -1.0)).unwrap();
     assert!((h.t - 7.0).abs() < 1e-5);
     assert_eq!(s.objects[h.object as usize].name, "mesh#2");
 }
@@ -203,34 +183,16 @@ transform = [{ matrix = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -10], [0, 0, 0, 1
     let loaded = load_scene(std::path::Path::new(&p), None).unwrap();
     let s = &loaded.scene;
     // The ellipsoid reaches x = ±2 at y = 5.
-    let h = s
-        .intersect(&Ray::new(
-            Vec3::new(10.0, 5.0, 0.0),
-            Vec3::new(-1.0, 0.0, 0.0),
-            f32::INFINITY,
-        ))
-        .unwrap();
+    let h = cast(s, Vec3::new(10.0, 5.0, 0.0), Vec3::new(-1.0, 0.0, 0.0)).unwrap();
     assert!((h.t - 8.0).abs() < 1e-5);
     // The quad [-1,1]² turned to face +y, at y = -5.
-    let h = s
-        .intersect(&Ray::new(
-            Vec3::new(0.5, 0.0, 0.5),
-            Vec3::new(0.0, -1.0, 0.0),
-            f32::INFINITY,
-        ))
-        .unwrap();
+    let h = cast(s, Vec3::new(0.5, 0.0, 0.5), Vec3::new(0.0, -1.0, 0.0)).unwrap();
     assert!(
         (h.t - 5.0).abs() < 1e-5 && (h.ng - Vec3::Y).length() < 1e-5,
         "{h:?}"
     );
     // The plane moved to z = -10.
-    let h = s
-        .intersect(&Ray::new(
-            Vec3::new(0.0, 0.0, 0.0),
-            Vec3::new(0.0, 0.0, -1.0),
-            f32::INFINITY,
-        ))
-        .unwrap();
+    let h = cast(s, Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.0, 0.0, -1.0)).unwrap();
     assert!((h.t - 10.0).abs() < 1e-5);
 }
 
@@ -322,13 +284,7 @@ transform = [{ scale = [-1, 1, 1] }]
     let loaded = load_scene(std::path::Path::new(&p), None).unwrap();
     let s = &loaded.scene;
     for x in [-3.0, 0.0, 3.0] {
-        let h = s
-            .intersect(&Ray::new(
-                Vec3::new(x + 0.2, 0.3, 5.0),
-                Vec3::new(0.0, 0.0, -1.0),
-                f32::INFINITY,
-            ))
-            .unwrap();
+        let h = cast(s, Vec3::new(x + 0.2, 0.3, 5.0), Vec3::new(0.0, 0.0, -1.0)).unwrap();
         assert!((h.ng - Vec3::Z).length() < 1e-6, "x = {x}: {:?}", h.ng);
     }
 }
