@@ -5,7 +5,7 @@
 use super::triangle::{TriHit, TriSoa, WatertightRay};
 use super::wide::{BoxRay, Visit, WideBvh};
 use crate::mesh::MeshData;
-use glam::{Vec2, Vec3, Vec3A};
+use glam::{Vec2, Vec3A};
 use obvhs::aabb::Aabb;
 
 /// Meshes with fewer triangles than this get obvhs's slowest, best build.
@@ -16,6 +16,8 @@ pub struct Mesh {
     pub data: MeshData,
     /// Triangle vertices in BVH order, by coordinate.
     tris: Vec<TriSoa>,
+    /// Per BVH slot: the three vertices and the unit geometric normal, for shading.
+    surf: Vec<[Vec3A; 4]>,
     /// BVH slot -> triangle index in `data.triangles`.
     order: Vec<u32>,
     /// obvhs's CWBVH over `tris`, decoded for traversal.
@@ -29,6 +31,8 @@ pub struct Mesh {
 #[derive(Clone, Copy, Debug)]
 pub struct MeshHit {
     pub tri: u32,
+    /// The triangle's BVH slot.
+    pub slot: u32,
     pub t: f32,
     pub b1: f32,
     pub b2: f32,
@@ -52,7 +56,12 @@ impl Mesh {
             }
         }
         let (bvh, tris, order, bounds) = if prims.is_empty() {
-            (WideBvh::default(), Vec::new(), Vec::new(), Aabb::empty())
+            (
+                WideBvh::default(),
+                Vec::<TriSoa>::new(),
+                Vec::new(),
+                Aabb::empty(),
+            )
         } else {
             // Small meshes get the best tree; large ones a tree as good as Embree's in about
             // its build time.
@@ -82,9 +91,18 @@ impl Mesh {
             let bounds = bvh.total_aabb;
             (WideBvh::new(&bvh), tris, order, bounds)
         };
+        let surf = order
+            .iter()
+            .map(|&i| {
+                let v = data.triangles[i as usize].map(|k| Vec3A::from(data.positions[k as usize]));
+                let ng = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or(Vec3A::Z);
+                [v[0], v[1], v[2], ng]
+            })
+            .collect();
         Mesh {
             data,
             tris,
+            surf,
             order,
             bvh,
             bounds,
@@ -131,6 +149,7 @@ impl Mesh {
         });
         best.map(|(slot, h)| MeshHit {
             tri: self.order[slot as usize],
+            slot,
             t: h.t,
             b1: h.b1,
             b2: h.b2,
@@ -169,24 +188,29 @@ impl Mesh {
         hit
     }
 
-    /// Object-space position, geometric normal (unnormalised, from the winding), shading
-    /// normal (if the file has normals) and UV of a hit.
-    pub fn attributes(&self, h: &MeshHit) -> (Vec3, Vec3, Option<Vec3>, Vec2) {
-        let idx = self.data.triangles[h.tri as usize];
+    /// Object-space position, unit geometric normal (from the winding), shading normal
+    /// (interpolated, unnormalised; if the file has normals) and UV of a hit.
+    #[inline]
+    pub fn surface(&self, h: &MeshHit) -> (Vec3A, Vec3A, Option<Vec3A>, Vec2) {
+        let [p0, p1, p2, ng] = self.surf[h.slot as usize];
         let b0 = 1.0 - h.b1 - h.b2;
-        let p = idx.map(|k| self.data.positions[k as usize]);
-        let pos = p[0] * b0 + p[1] * h.b1 + p[2] * h.b2;
-        let ng = (p[1] - p[0]).cross(p[2] - p[0]);
-        let ns = self.data.normals.as_ref().map(|n| {
-            let v = idx.map(|k| n[k as usize]);
-            v[0] * b0 + v[1] * h.b1 + v[2] * h.b2
-        });
-        let uv = match &self.data.uvs {
-            Some(uv) => {
-                let v = idx.map(|k| uv[k as usize]);
+        let pos = p0 * b0 + p1 * h.b1 + p2 * h.b2;
+        let (ns, uv) = if self.data.normals.is_none() && self.data.uvs.is_none() {
+            (None, Vec2::new(h.b1, h.b2))
+        } else {
+            let idx = self.data.triangles[h.tri as usize];
+            let ns = self.data.normals.as_ref().map(|n| {
+                let v = idx.map(|k| Vec3A::from(n[k as usize]));
                 v[0] * b0 + v[1] * h.b1 + v[2] * h.b2
-            }
-            None => Vec2::new(h.b1, h.b2),
+            });
+            let uv = match &self.data.uvs {
+                Some(uv) => {
+                    let v = idx.map(|k| uv[k as usize]);
+                    v[0] * b0 + v[1] * h.b1 + v[2] * h.b2
+                }
+                None => Vec2::new(h.b1, h.b2),
+            };
+            (ns, uv)
         };
         (pos, ng, ns, uv)
     }

@@ -68,7 +68,8 @@ impl Scene {
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
         let h = self.accel.intersect(ray)?;
         let object = self.accel.object_of(&h.prim);
-        let (p, ng, ns, uv): (Vec3A, Vec3A, Option<Vec3A>, Vec2) = match h.prim {
+        // Every arm yields a unit geometric normal.
+        let (p, mut ng, ns, uv): (Vec3A, Vec3A, Option<Vec3A>, Vec2) = match h.prim {
             PrimRef::Plane(i) => {
                 let plane = &self.accel.planes[i as usize].0;
                 let p = ray.at(h.t);
@@ -87,22 +88,21 @@ impl Scene {
                 let Shape::Instance(inst) = &self.accel.prims[top as usize].shape else {
                     unreachable!("triangles belong to instances")
                 };
-                let (p, ng, ns, uv) = inst.mesh.attributes(&hit);
+                let (p, ng, ns, uv) = inst.mesh.surface(&hit);
                 match &inst.transform {
                     Some(m) => {
                         let nt = m.1.matrix3.transpose();
                         (
-                            m.0.transform_point3a(p.into()),
-                            nt * Vec3A::from(ng),
-                            ns.map(|n| nt * Vec3A::from(n)),
+                            m.0.transform_point3a(p),
+                            (nt * ng).normalize_or(Vec3A::Z),
+                            ns.map(|n| nt * n),
                             uv,
                         )
                     }
-                    None => (p.into(), ng.into(), ns.map(Vec3A::from), uv),
+                    None => (p, ng, ns, uv),
                 }
             }
         };
-        let mut ng = ng.normalize_or(Vec3A::Z);
         let ns = match ns.and_then(|n| n.try_normalize()) {
             Some(ns) => {
                 // As pbrt-v4: with vertex normals, the front face follows them.
