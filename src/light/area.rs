@@ -43,6 +43,8 @@ pub struct AreaLight {
     pub two_sided: bool,
     pub samples: u32,
     pub area: f32,
+    /// Unit normals of `EmitterShape::Triangles`, precomputed (empty for other shapes).
+    tri_normals: Vec<Vec3>,
 }
 
 impl AreaLight {
@@ -56,12 +58,20 @@ impl AreaLight {
                 .map(|t| 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).length())
                 .sum(),
         };
+        let tri_normals = match &shape {
+            EmitterShape::Triangles { tris, .. } => tris
+                .iter()
+                .map(|t| (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero())
+                .collect(),
+            _ => Vec::new(),
+        };
         (area.is_normal()).then_some(AreaLight {
             shape,
             radiance,
             two_sided,
             samples: samples.max(1),
             area,
+            tri_normals,
         })
     }
 
@@ -99,8 +109,7 @@ impl AreaLight {
                 let t = &tris[i];
                 let b = uniform_triangle(Vec2::new(ux, u.y));
                 let p = t[0] * (1.0 - b.x - b.y) + t[1] * b.x + t[2] * b.y;
-                let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
-                (p, n)
+                (p, self.tri_normals[i])
             }
         }
     }

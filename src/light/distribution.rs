@@ -27,6 +27,11 @@ impl Distribution1D {
     /// chosen interval (so one number serves both choices).
     #[inline]
     pub fn sample(&self, u: f32) -> (usize, f32, f32) {
+        if self.cdf.len() == 1 {
+            // What the general case computes for one item, without the search: `(u·w)/w`
+            // rounds back to `u` in f64.
+            return (0, 1.0, (u as f64).clamp(0.0, 1.0 - 1e-7) as f32);
+        }
         let x = u as f64 * self.total;
         let i = self
             .cdf
