@@ -168,7 +168,7 @@ impl Accel {
     }
 
     /// The hit of top-level primitive `id` in `(0, ray.tmax)`.
-    #[inline]
+    #[inline(always)]
     fn intersect_prim(&self, id: usize, ray: &Ray) -> Option<RawHit> {
         match &self.prims[id].shape {
             Shape::Sphere(s) => s.intersect(ray).map(|t| RawHit {
