@@ -1,15 +1,13 @@
 //! From description to render-time scene: resolves names and paths, loads each mesh once,
 //! builds the BVHs and the lights. Errors name the file and the line of the offending table.
-use super::desc::{
-    CameraDesc, MaterialDesc, MaterialKind, ObjectDesc, RenderDesc, SceneDesc, ShapeKind,
-};
+use super::desc::{CameraDesc, ObjectDesc, RenderDesc, SceneDesc, ShapeKind};
 use super::error::SceneError;
+use super::materials::build_material;
 use super::parse::{Parsed, parse_camera, parse_scene};
 use super::render_scene::{Object, Scene, SceneInfo};
 use super::transform::{compose, is_similarity};
 use crate::geometry::{Accel, Instance, Mesh, Plane, Quad, Shape, Sphere, accel::TopPrim};
 use crate::light::{AreaLight, Distribution1D, EmitterShape, Light, PointLight};
-use crate::material::{Dielectric, Diffuse, Material, Metal, Mirror};
 use crate::math::Rgb;
 use crate::mesh::{MeshData, load_mesh};
 use glam::{Affine3A, Vec3, Vec3A};
@@ -120,7 +118,7 @@ impl<'a> Builder<'a> {
                     ),
                 )
             })?;
-            materials.push(self.material(name, m)?);
+            materials.push(build_material(self.parsed, name, m)?);
             material_ids.insert(name, materials.len() as u32 - 1);
             info.materials.push(name.to_string());
         }
@@ -494,82 +492,6 @@ impl<'a> Builder<'a> {
             ));
         }
         Ok(())
-    }
-
-    fn material(&self, name: &str, m: &Spanned<MaterialDesc>) -> Result<Material, SceneError> {
-        let d = m.get_ref();
-        let kind = match d.kind {
-            MaterialKind::Diffuse => "diffuse",
-            MaterialKind::Mirror => "mirror",
-            MaterialKind::Metal => "metal",
-            MaterialKind::Dielectric => "dielectric",
-        };
-        let allowed: &[&str] = match d.kind {
-            MaterialKind::Diffuse => &["albedo"],
-            MaterialKind::Mirror => &["reflectance"],
-            MaterialKind::Metal => &["reflectance", "roughness"],
-            MaterialKind::Dielectric => &["ior", "tint"],
-        };
-        for (key, set) in [
-            ("albedo", d.albedo.is_some()),
-            ("reflectance", d.reflectance.is_some()),
-            ("roughness", d.roughness.is_some()),
-            ("ior", d.ior.is_some()),
-            ("tint", d.tint.is_some()),
-        ] {
-            if set && !allowed.contains(&key) {
-                return Err(self.err(
-                    m,
-                    format!("material `{name}`: key `{key}` does not apply to a {kind} material"),
-                ));
-            }
-        }
-        let unit = |key: &str, v: Option<[f32; 3]>, default: f32| -> Result<Rgb, SceneError> {
-            let c = v.map(rgb).unwrap_or(Rgb::splat(default));
-            if !c.is_finite() || c.min_element() < 0.0 || c.max_element() > 1.0 {
-                return Err(self.err(
-                    m,
-                    format!("material `{name}`: `{key}` must be in [0, 1], not {c}"),
-                ));
-            }
-            Ok(c)
-        };
-        Ok(match d.kind {
-            MaterialKind::Diffuse => Material::Diffuse(Diffuse {
-                albedo: unit("albedo", d.albedo, 0.5)?,
-            }),
-            MaterialKind::Mirror => Material::Mirror(Mirror {
-                reflectance: unit("reflectance", d.reflectance, 1.0)?,
-            }),
-            MaterialKind::Metal => {
-                let roughness = d.roughness.unwrap_or(0.0);
-                if !(0.0..=1.0).contains(&roughness) {
-                    return Err(self.err(
-                        m,
-                        format!(
-                            "material `{name}`: `roughness` must be in [0, 1], not {roughness}"
-                        ),
-                    ));
-                }
-                Material::Metal(Metal {
-                    reflectance: unit("reflectance", d.reflectance, 1.0)?,
-                    roughness,
-                })
-            }
-            MaterialKind::Dielectric => {
-                let ior = d.ior.unwrap_or(1.5);
-                if !(ior > 0.0 && ior.is_finite()) {
-                    return Err(self.err(
-                        m,
-                        format!("material `{name}`: `ior` must be positive, not {ior}"),
-                    ));
-                }
-                Material::Dielectric(Dielectric {
-                    ior,
-                    tint: unit("tint", d.tint, 1.0)?,
-                })
-            }
-        })
     }
 }
 

@@ -7,6 +7,7 @@ pub mod build;
 pub mod camera;
 pub mod desc;
 pub mod error;
+pub mod materials;
 pub mod parse;
 pub mod render_scene;
 pub mod transform;

@@ -1,0 +1,84 @@
+//! Material descriptions to materials: each type accepts only its own keys, and every value
+//! is range-checked, with errors at the material's line.
+use super::desc::{MaterialDesc, MaterialKind, SceneDesc};
+use super::error::SceneError;
+use super::parse::Parsed;
+use crate::material::{Dielectric, Diffuse, Material, Metal, Mirror};
+use crate::math::Rgb;
+use toml::Spanned;
+
+/// Builds material `name` from its description.
+pub fn build_material(
+    parsed: &Parsed<SceneDesc>,
+    name: &str,
+    m: &Spanned<MaterialDesc>,
+) -> Result<Material, SceneError> {
+    let err = |msg: String| parsed.error_at(m.span(), msg);
+    let d = m.get_ref();
+    let kind = match d.kind {
+        MaterialKind::Diffuse => "diffuse",
+        MaterialKind::Mirror => "mirror",
+        MaterialKind::Metal => "metal",
+        MaterialKind::Dielectric => "dielectric",
+    };
+    let allowed: &[&str] = match d.kind {
+        MaterialKind::Diffuse => &["albedo"],
+        MaterialKind::Mirror => &["reflectance"],
+        MaterialKind::Metal => &["reflectance", "roughness"],
+        MaterialKind::Dielectric => &["ior", "tint"],
+    };
+    for (key, set) in [
+        ("albedo", d.albedo.is_some()),
+        ("reflectance", d.reflectance.is_some()),
+        ("roughness", d.roughness.is_some()),
+        ("ior", d.ior.is_some()),
+        ("tint", d.tint.is_some()),
+    ] {
+        if set && !allowed.contains(&key) {
+            return Err(err(format!(
+                "material `{name}`: key `{key}` does not apply to a {kind} material"
+            )));
+        }
+    }
+    let unit = |key: &str, v: Option<[f32; 3]>, default: f32| -> Result<Rgb, SceneError> {
+        let c = v.map(Rgb::from).unwrap_or(Rgb::splat(default));
+        if !c.is_finite() || c.min_element() < 0.0 || c.max_element() > 1.0 {
+            return Err(err(format!(
+                "material `{name}`: `{key}` must be in [0, 1], not {c}"
+            )));
+        }
+        Ok(c)
+    };
+    Ok(match d.kind {
+        MaterialKind::Diffuse => Material::Diffuse(Diffuse {
+            albedo: unit("albedo", d.albedo, 0.5)?,
+        }),
+        MaterialKind::Mirror => Material::Mirror(Mirror {
+            reflectance: unit("reflectance", d.reflectance, 1.0)?,
+        }),
+        MaterialKind::Metal => {
+            let roughness = d.roughness.unwrap_or(0.0);
+            if !(0.0..=1.0).contains(&roughness) {
+                return Err(err(format!(
+                    "material `{name}`: `roughness` must be in [0, 1], not {roughness}"
+                )));
+            }
+            Material::Metal(Metal {
+                reflectance: unit("reflectance", d.reflectance, 1.0)?,
+                roughness,
+            })
+        }
+        MaterialKind::Dielectric => {
+            let ior = d.ior.unwrap_or(1.5);
+            if !(ior > 0.0 && ior.is_finite()) {
+                return Err(err(format!(
+                    "material `{name}`: `ior` must be positive, not {ior}"
+                )));
+            }
+            Material::Dielectric(Dielectric {
+                ior,
+                tint: unit("tint", d.tint, 1.0)?,
+            })
+        }
+    })
+}
