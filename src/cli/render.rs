@@ -16,21 +16,23 @@ pub struct RenderArgs {
     /// Output image; the extension picks the format (.png or .exr).
     #[arg(short, long, default_value = "out.png")]
     pub output: PathBuf,
-    /// Samples per pixel.
+    /// Samples per pixel [default: the scene's `[render]` value, else 16].
     #[arg(long)]
     pub spp: Option<u32>,
-    /// Image size, WIDTHxHEIGHT.
+    /// Image size, WIDTHxHEIGHT [default: the scene's, else 512x512].
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
     /// Render threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Seed of every random stream.
+    /// Seed of every random stream [default: the scene's, else 0].
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Integrator [default: the scene's, else path].
     #[arg(long, value_enum)]
     pub integrator: Option<IntegratorKind>,
-    /// Maximum path segments (1 = emitters seen directly, 2 = direct lighting only).
+    /// Maximum path segments: 1 = emitters seen directly, 2 = direct lighting only
+    /// [default: the scene's, else 8].
     #[arg(long)]
     pub max_depth: Option<u32>,
     /// Write the render's statistics as JSON.
