@@ -4,37 +4,46 @@
 //! Gems (2019), chapter 6: the origin is pushed along the geometric normal by a fixed number of
 //! float ulps of its own coordinates, with a small absolute offset near the origin where ulps
 //! vanish. The offset scales with the magnitude of the hit point, so there is no scene epsilon.
-use glam::Vec3;
+use glam::{IVec4, Vec3, Vec4};
 
 const ORIGIN: f32 = 1.0 / 32.0;
 const FLOAT_SCALE: f32 = 1.0 / 65536.0;
 const INT_SCALE: f32 = 256.0;
+const MAGIC: f32 = 12_582_912.0;
 
-#[inline]
-fn nudge(p: f32, n: f32) -> f32 {
-    let of_i = (INT_SCALE * n) as i32;
-    let moved = f32::from_bits((p.to_bits() as i32 + if p < 0.0 { -of_i } else { of_i }) as u32);
-    if p.abs() < ORIGIN {
-        p + FLOAT_SCALE * n
-    } else {
-        moved
-    }
+#[inline(always)]
+fn bits_of(v: Vec4) -> IVec4 {
+    IVec4::from_array(v.to_array().map(|x| x.to_bits() as i32))
 }
 
 /// Moves `p` off the surface with geometric normal `n`, to the side `n` points to.
+///
+/// All three coordinates at once and without branches: the integer push is applied away from
+/// zero by flipping its sign with the sign bit of `p` (`-0.0` and the other tiny coordinates
+/// take the absolute offset instead), and the two candidates are selected per lane. The
+/// integer push is `INT_SCALE · n` rounded to nearest rather than truncated (at most one ulp
+/// more), which the float trick below gets without a saturating conversion per coordinate.
 #[inline]
 pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
-    Vec3::new(nudge(p.x, n.x), nudge(p.y, n.y), nudge(p.z, n.z))
+    let p4 = p.extend(0.0);
+    let n4 = n.extend(0.0);
+    // `round(INT_SCALE * n)` exactly (|INT_SCALE * n| <= 256): adding 1.5 * 2^23 leaves the
+    // rounded integer in the low mantissa bits, with no saturating float-to-int conversion.
+    let magic = Vec4::splat(MAGIC);
+    let of_i = bits_of(n4 * INT_SCALE + magic).wrapping_sub(bits_of(magic));
+    let bits = bits_of(p4);
+    let sign: IVec4 = bits >> 31i32;
+    let pushed = bits.wrapping_add((of_i ^ sign).wrapping_sub(sign));
+    let moved = Vec4::from_array(pushed.to_array().map(|b| f32::from_bits(b as u32)));
+    let near = p4 + n4 * FLOAT_SCALE;
+    Vec4::select(p4.abs().cmplt(Vec4::splat(ORIGIN)), near, moved).truncate()
 }
 
 /// Moves `p` off the surface to the side that `dir` leaves towards.
 #[inline]
 pub fn spawn_origin(p: Vec3, ng: Vec3, dir: Vec3) -> Vec3 {
-    if ng.dot(dir) >= 0.0 {
-        offset_ray_origin(p, ng)
-    } else {
-        offset_ray_origin(p, -ng)
-    }
+    let side = if ng.dot(dir) >= 0.0 { 1.0 } else { -1.0 };
+    offset_ray_origin(p, ng * side)
 }
 
 #[cfg(test)]
