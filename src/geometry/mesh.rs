@@ -63,12 +63,13 @@ impl Mesh {
                 Aabb::empty(),
             )
         } else {
-            // Small meshes get the best tree; large ones a tree as good as Embree's in about
-            // its build time.
+            // Small meshes get the best tree; large ones obvhs's fast build, which on the
+            // 1M-triangle sphere builds ~15% faster than its medium build, traces coherent rays
+            // faster and incoherent ones as fast.
             let params = if prims.len() < SLOW_BUILD_BELOW {
                 obvhs::BvhBuildParams::slow_build()
             } else {
-                obvhs::BvhBuildParams::medium_build()
+                obvhs::BvhBuildParams::fast_build()
             };
             let bvh = obvhs::cwbvh::builder::build_cwbvh_from_tris(
                 &prims,
