@@ -1,6 +1,6 @@
 //! Sampling warps from the unit square, and MIS weights.
 use glam::{Vec2, Vec3};
-use std::f32::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4, PI};
+use std::f32::consts::{FRAC_1_PI, FRAC_PI_4, PI};
 
 /// Concentric map of the square onto the unit disk (Shirley & Chiu 1997).
 pub fn concentric_disk(u: Vec2) -> Vec2 {
@@ -8,12 +8,31 @@ pub fn concentric_disk(u: Vec2) -> Vec2 {
     if o.x == 0.0 && o.y == 0.0 {
         return Vec2::ZERO;
     }
-    let (r, theta) = if o.x.abs() > o.y.abs() {
-        (o.x, FRAC_PI_4 * (o.y / o.x))
+    // θ = φ in the first case and π/2 − φ in the second, with |φ| ≤ π/4; the second case
+    // swaps cos and sin instead of evaluating them at π/2 − φ.
+    if o.x.abs() > o.y.abs() {
+        let (s, c) = sin_cos_quarter(FRAC_PI_4 * (o.y / o.x));
+        o.x * Vec2::new(c, s)
     } else {
-        (o.y, FRAC_PI_2 - FRAC_PI_4 * (o.x / o.y))
-    };
-    r * Vec2::new(theta.cos(), theta.sin())
+        let (s, c) = sin_cos_quarter(FRAC_PI_4 * (o.x / o.y));
+        o.y * Vec2::new(s, c)
+    }
+}
+
+/// `(sin φ, cos φ)` for `|φ| ≤ π/4` by their Taylor series through `φ⁹` and `φ¹⁰`, whose
+/// remainders there (< 2·10⁻⁹) are far below an f32 ulp of the result.
+#[inline]
+fn sin_cos_quarter(phi: f32) -> (f32, f32) {
+    let x2 = phi * phi;
+    let s = phi
+        * (1.0
+            + x2 * (-1.0 / 6.0
+                + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0)))));
+    let c = 1.0
+        + x2 * (-0.5
+            + x2 * (1.0 / 24.0
+                + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 + x2 * (-1.0 / 3_628_800.0)))));
+    (s, c)
 }
 
 /// Cosine-weighted direction on the `z > 0` hemisphere; its density is `cos_hemisphere_pdf`.
@@ -81,6 +100,18 @@ mod tests {
         let mean: f64 = grid(n).map(|u| cos_hemisphere(u).z as f64).sum::<f64>() / (n * n) as f64;
         assert!((mean - 2.0 / 3.0).abs() < 1e-3, "{mean}");
         assert!(grid(50).all(|u| (cos_hemisphere(u).length() - 1.0).abs() < 1e-5));
+    }
+
+    #[test]
+    fn quarter_sin_cos_matches_libm() {
+        for i in 0..=1000 {
+            let phi = FRAC_PI_4 * (i as f32 / 500.0 - 1.0);
+            let (s, c) = sin_cos_quarter(phi);
+            assert!(
+                (s - phi.sin()).abs() < 2e-7 && (c - phi.cos()).abs() < 2e-7,
+                "{phi}"
+            );
+        }
     }
 
     #[test]
