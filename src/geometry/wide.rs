@@ -182,7 +182,9 @@ impl WideNode {
                 continue;
             }
             let mut tmin = Vec4::ZERO;
-            let mut tfar = tmax4;
+            // The far distances are enlarged once, after their minimum: scaling by a positive
+            // constant is monotonic under rounding, so this equals scaling each one.
+            let mut tfar = Vec4::INFINITY;
             for a in 0..3 {
                 // `& 1` lets the compiler drop the bounds checks.
                 let side = ray.near[a] & 1;
@@ -192,8 +194,9 @@ impl WideNode {
                 let tf = (far - ray.o[a]) * ray.inv[a];
                 // `max`/`min` return their second operand when the first is NaN.
                 tmin = tn.max(tmin);
-                tfar = (tf * FAR_SCALE).min(tfar);
+                tfar = tf.min(tfar);
             }
+            let tfar = (tfar * FAR_SCALE).min(tmax4);
             mask |= (tmin.cmple(tfar).bitmask()) << (4 * h);
         }
         if mask == 0 {
