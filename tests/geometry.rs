@@ -288,3 +288,63 @@ transform = [{ scale = [-1, 1, 1] }]
         assert!((h.ng - Vec3::Z).length() < 1e-6, "x = {x}: {:?}", h.ng);
     }
 }
+
+#[test]
+fn one_sided_materials_are_black_from_behind() {
+    // A diffuse quad whose front faces +y, lit and seen from below (its back): a two-sided
+    // material reflects, a one-sided one is black.
+    let scene = |two_sided: bool| {
+        format!(
+            r#"
+[render]
+width = 2
+height = 2
+spp = 1
+max_depth = 2
+
+[materials.m]
+type = "diffuse"
+albedo = [0.5, 0.5, 0.5]
+two_sided = {two_sided}
+
+[[objects]]
+type = "quad"
+corner = [-1, 0, -1]
+edge_u = [0, 0, 2]
+edge_v = [2, 0, 0]
+material = "m"
+
+[[lights]]
+type = "point"
+position = [0, -1, 0]
+intensity = [1, 1, 1]
+"#
+        )
+    };
+    let sums = |two_sided: bool| {
+        let p = write_scene(
+            "one-sided",
+            &scene(two_sided),
+            &camera([0.0, -5.0, 0.1], [0.0, 0.0, 0.0], 5.0),
+        );
+        let loaded = load_scene(&p, None).unwrap();
+        let settings = distray::render::Settings::from_scene(&loaded.defaults);
+        let cam = Camera::new(&loaded.camera, 2, 2).unwrap();
+        let r = render_tile(
+            &loaded.scene,
+            &cam,
+            &settings,
+            Rect {
+                x: 0,
+                y: 0,
+                w: 2,
+                h: 2,
+            },
+            0..1,
+            &mut Scratch::default(),
+        );
+        r.pixels.iter().map(|p| p.sum[0]).collect::<Vec<_>>()
+    };
+    assert!(sums(true).iter().all(|&v| v > 0.1), "{:?}", sums(true));
+    assert!(sums(false).iter().all(|&v| v == 0.0), "{:?}", sums(false));
+}

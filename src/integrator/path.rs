@@ -61,6 +61,9 @@ pub fn radiance(
         let mat = scene.material(hit.object);
         let frame = Frame::from_normal(hit.ns);
         let wo = frame.to_local(wo_world);
+        if !scene.scatters_from(hit.object, wo.z) {
+            break;
+        }
 
         // Next-event estimation.
         if !mat.is_delta()

@@ -58,6 +58,9 @@ pub fn radiance(
         let mat = scene.material(hit.object);
         let frame = Frame::from_normal(hit.ns);
         let wo = frame.to_local(wo_world);
+        if !scene.scatters_from(hit.object, wo.z) {
+            continue;
+        }
         if !mat.is_delta() {
             l += b.weight * direct_light(scene, &hit, &frame, wo_world, wo, rng, counters);
         }

@@ -103,6 +103,7 @@ impl<'a> Builder<'a> {
         // Materials, only those some object uses.
         let mut material_ids: BTreeMap<&str, u32> = BTreeMap::new();
         let mut materials = Vec::new();
+        let mut two_sided_materials = Vec::new();
         for o in &desc.objects {
             let name = o.get_ref().material.as_str();
             if material_ids.contains_key(name) {
@@ -118,7 +119,9 @@ impl<'a> Builder<'a> {
                     ),
                 )
             })?;
-            materials.push(build_material(self.parsed, name, m)?);
+            let (bsdf, two_sided) = build_material(self.parsed, name, m)?;
+            materials.push(bsdf);
+            two_sided_materials.push(two_sided);
             material_ids.insert(name, materials.len() as u32 - 1);
             info.materials.push(name.to_string());
         }
@@ -456,6 +459,7 @@ impl<'a> Builder<'a> {
             accel,
             objects,
             materials,
+            two_sided_materials,
             lights,
             light_pick,
             environment,

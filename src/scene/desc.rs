@@ -92,6 +92,9 @@ pub struct MaterialDesc {
     pub roughness: Option<f32>,
     pub ior: Option<f32>,
     pub tint: Option<[f32; 3]>,
+    /// Opaque materials reflect on both faces unless this is `false`; then back faces are
+    /// black, as Mitsuba 3's BSDFs are without a `twosided` wrapper.
+    pub two_sided: Option<bool>,
 }
 
 /// `[meshes.NAME]`.

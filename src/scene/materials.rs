@@ -7,12 +7,13 @@ use crate::material::{Dielectric, Diffuse, Material, Metal, Mirror};
 use crate::math::Rgb;
 use toml::Spanned;
 
-/// Builds material `name` from its description.
+/// Builds material `name` from its description: the BSDF, and whether it reflects on both
+/// faces.
 pub fn build_material(
     parsed: &Parsed<SceneDesc>,
     name: &str,
     m: &Spanned<MaterialDesc>,
-) -> Result<Material, SceneError> {
+) -> Result<(Material, bool), SceneError> {
     let err = |msg: String| parsed.error_at(m.span(), msg);
     let d = m.get_ref();
     let kind = match d.kind {
@@ -22,9 +23,9 @@ pub fn build_material(
         MaterialKind::Dielectric => "dielectric",
     };
     let allowed: &[&str] = match d.kind {
-        MaterialKind::Diffuse => &["albedo"],
-        MaterialKind::Mirror => &["reflectance"],
-        MaterialKind::Metal => &["reflectance", "roughness"],
+        MaterialKind::Diffuse => &["albedo", "two_sided"],
+        MaterialKind::Mirror => &["reflectance", "two_sided"],
+        MaterialKind::Metal => &["reflectance", "roughness", "two_sided"],
         MaterialKind::Dielectric => &["ior", "tint"],
     };
     for (key, set) in [
@@ -33,6 +34,7 @@ pub fn build_material(
         ("roughness", d.roughness.is_some()),
         ("ior", d.ior.is_some()),
         ("tint", d.tint.is_some()),
+        ("two_sided", d.two_sided.is_some()),
     ] {
         if set && !allowed.contains(&key) {
             return Err(err(format!(
@@ -49,7 +51,8 @@ pub fn build_material(
         }
         Ok(c)
     };
-    Ok(match d.kind {
+    let two_sided = d.two_sided.unwrap_or(true);
+    let bsdf = match d.kind {
         MaterialKind::Diffuse => Material::Diffuse(Diffuse {
             albedo: unit("albedo", d.albedo, 0.5)?,
         }),
@@ -80,5 +83,6 @@ pub fn build_material(
                 tint: unit("tint", d.tint, 1.0)?,
             })
         }
-    })
+    };
+    Ok((bsdf, two_sided))
 }

@@ -43,6 +43,8 @@ pub struct Scene {
     pub accel: Accel,
     pub objects: Vec<Object>,
     pub materials: Vec<Material>,
+    /// Per material: whether an opaque material reflects on both faces.
+    pub two_sided_materials: Vec<bool>,
     pub lights: Vec<Light>,
     /// Chooses a light in proportion to its power (path integrator).
     pub light_pick: Option<Distribution1D>,
@@ -133,5 +135,12 @@ impl Scene {
     #[inline]
     pub fn material(&self, object: u32) -> &Material {
         &self.materials[self.objects[object as usize].material as usize]
+    }
+
+    /// True when light arriving from the shading side `wo_z` (local z of the outgoing
+    /// direction) scatters: always, unless the material is one-sided and this is its back.
+    #[inline]
+    pub fn scatters_from(&self, object: u32, wo_z: f32) -> bool {
+        wo_z > 0.0 || self.two_sided_materials[self.objects[object as usize].material as usize]
     }
 }
