@@ -163,6 +163,10 @@ fn the_cli_reports_errors_without_panicking() {
     // Bad flags.
     for args in [
         vec!["--size", "0x4"],
+        vec!["--size", "65536x65536"],
+        vec!["--size", "12x"],
+        vec!["--max-depth", "0"],
+        vec!["--integrator", "bdpt"],
         vec!["--spp", "0"],
         vec!["--threads", "0"],
         vec!["-o", "x.tiff"],

@@ -17,6 +17,8 @@ impl Settings {
     pub const DEFAULT_HEIGHT: u32 = 512;
     pub const DEFAULT_SPP: u32 = 16;
     pub const DEFAULT_MAX_DEPTH: u32 = 8;
+    /// The largest image: 16384² pixels, a 12 GiB film of f64 sums and sums of squares.
+    pub const MAX_PIXELS: u64 = 1 << 28;
 
     /// The scene's defaults, falling back to distray's.
     pub fn from_scene(r: &RenderDesc) -> Self {
@@ -36,6 +38,15 @@ impl Settings {
             return Err(format!(
                 "size {}x{}: each side must be in 1..=65536",
                 self.width, self.height
+            ));
+        }
+        let pixels = self.width as u64 * self.height as u64;
+        if pixels > Self::MAX_PIXELS {
+            return Err(format!(
+                "size {}x{} has {pixels} pixels; at most {} (16384x16384) fit the film's 48 bytes per pixel",
+                self.width,
+                self.height,
+                Self::MAX_PIXELS
             ));
         }
         if self.spp == 0 {
