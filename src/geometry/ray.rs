@@ -23,10 +23,4 @@ impl Ray {
     pub fn at(&self, t: f32) -> Vec3A {
         self.o + self.d * t
     }
-
-    /// The same ray in obvhs's form, for BVH traversal.
-    #[inline]
-    pub fn to_bvh(self) -> obvhs::ray::Ray {
-        obvhs::ray::Ray::new(self.o, self.d, 0.0, self.tmax)
-    }
 }

@@ -211,19 +211,6 @@ impl Material {
             Material::Dielectric(m) => m.specular_branches(wo),
         }
     }
-
-    /// Largest channel of the material's colour (albedo, reflectance, or the dielectric's
-    /// untinted reflection / tint), a rough single-bounce scale for Russian roulette
-    /// heuristics and diagnostics. Not a bound on one sample's weight: transmission out
-    /// of a dense medium is scaled by `η²`.
-    pub fn max_albedo(&self) -> f32 {
-        match self {
-            Material::Diffuse(m) => m.albedo.max_element(),
-            Material::Mirror(m) => m.reflectance.max_element(),
-            Material::Metal(m) => m.reflectance.max_element(),
-            Material::Dielectric(m) => m.tint.max_element().max(1.0),
-        }
-    }
 }
 
 #[cfg(test)]
@@ -355,7 +342,6 @@ mod tests {
                     assert!(wi.is_finite() && (wi.length() - 1.0).abs() < 1e-3);
                     assert_finite_rgb(w, &format!("branch {m:?} {wo}"));
                 }
-                assert!(m.max_albedo().is_finite());
             }
         }
         assert!(checked > 10_000);
@@ -416,7 +402,6 @@ mod tests {
         assert!(Material::from(Metal::new(c, 0.0)).is_delta());
         assert!(!Material::from(Metal::new(c, 0.2)).is_delta());
         assert!(Material::from(Dielectric::new(1.5, c)).is_delta());
-        assert_eq!(Material::from(Diffuse::new(c)).max_albedo(), 0.9);
         let wo = Vec3::new(0.0, 0.6, 0.8);
         assert_eq!(
             Material::from(Dielectric::new(1.5, c))
