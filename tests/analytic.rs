@@ -195,3 +195,58 @@ fn the_inside_of_a_diffuse_sphere_lit_from_its_centre_has_radiance_one() {
     let (mean, sigma) = (sum / n, var.sqrt() / n);
     assert!((mean - 1.0).abs() < 4.0 * sigma + 1e-6, "{mean} ± {sigma}");
 }
+
+const QUAD_LIGHT: &str = r#"
+[render]
+width = 1
+height = 1
+spp = 1
+integrator = "whitted"
+
+[materials.half]
+type = "diffuse"
+albedo = [0.5, 0.5, 0.5]
+
+[[objects]]
+type = "plane"
+normal = [0, 1, 0]
+material = "half"
+
+[[objects]]
+type = "quad"
+corner = [-1, 1, -1]
+edge_u = [2, 0, 0]
+edge_v = [0, 0, 2]
+material = "half"
+emission = [1, 1, 1]
+samples = 1024
+"#;
+
+#[test]
+fn whitted_stratifies_area_light_samples() {
+    // A unit-radiance 2×2 square light facing down at height 1 over a diffuse plane. Below
+    // its centre the irradiance is E = 4·L·k·atan(k) with k = a/√(a²+h²) = 1/√2, so the
+    // plane's radiance is ρE/π. The camera sees only that point (fov 0.001°).
+    // Over 16 seeds, 1024 light samples on a 32×32 grid miss by about 0.1% RMS; 1024
+    // independent samples would miss by about 1.6%, so the 0.5% bound fails if the light
+    // samples are not stratified. The mean over seeds must also be unbiased (4σ).
+    let path = write_scene(
+        "quad-light",
+        QUAD_LIGHT,
+        &camera([0.0, 0.5, 0.0], [0.0, 0.0, 0.0], 0.001),
+    );
+    let k = 1.0f64 / 2f64.sqrt();
+    let exact = 0.5 / PI * 4.0 * k * k.atan();
+    let errors: Vec<f64> = (0..16)
+        .map(|seed| {
+            let (_, s, film, _) = render(&path, 1, |s| s.seed = seed);
+            (mean_and_var(&film, s.spp, 0, 0).0 - exact) / exact
+        })
+        .collect();
+    let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    eprintln!("stratified light samples: rms relative error {rms:.2e}, mean {mean:.2e}");
+    assert!(rms < 5e-3, "rms relative error {rms}: {errors:?}");
+    let sigma = rms / (errors.len() as f64).sqrt();
+    assert!(mean.abs() < 4.0 * sigma, "biased: mean {mean}, rms {rms}");
+}
