@@ -9,12 +9,15 @@
 //! - [`material`] holds BSDFs;
 //! - [`light`] holds point, area and environment lights;
 //! - [`integrator`] holds the Whitted and path integrators, which know nothing of distribution;
-//! - [`render`] holds the film, tiles, the thread pool and statistics;
+//! - [`render`] holds the film, the tile kernel and statistics;
+//! - [`dist`] holds the protocol, its transports (in-process, TCP, MPI) and the server and
+//!   worker loops that every render goes through;
 //! - [`image`] holds PNG/EXR output and image comparison;
 //! - [`cli`] holds the command-line front end that the thin binary calls.
 #![forbid(unsafe_code)]
 
 pub mod cli;
+pub mod dist;
 pub mod geometry;
 pub mod image;
 pub mod integrator;

@@ -3,7 +3,11 @@
 mod bench_rays;
 mod diff;
 mod info;
+mod job;
+mod mpi_run;
 mod render;
+mod serve;
+mod work;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -19,8 +23,12 @@ pub struct Cli {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Render a scene to PNG or EXR.
+    /// Render a scene to PNG or EXR (as an MPI job when started by mpirun or srun).
     Render(render::RenderArgs),
+    /// Serve a render to TCP workers (`distray work`), then write the image.
+    Serve(serve::ServeArgs),
+    /// Render for a TCP server until it says Quit.
+    Work(work::WorkArgs),
     /// Print what a scene contains and what it uses.
     Info {
         scene: PathBuf,
@@ -49,6 +57,8 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(a) => render::run(a),
+        Command::Serve(a) => serve::run(a),
+        Command::Work(a) => work::run(a),
         Command::Info {
             scene,
             camera,

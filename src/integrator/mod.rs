@@ -48,6 +48,7 @@ impl Integrator {
                 whitted::radiance(scene, ray, self.max_depth, rng, scratch, counters)
             }
             IntegratorKind::Path => path::radiance(scene, ray, self.max_depth, rng, counters),
+            IntegratorKind::Constant => Rgb::ONE,
         }
     }
 }

@@ -1,6 +1,6 @@
 //! The film: per-pixel sums and sums of squares of the samples, in f64.
 use crate::image::RgbImage;
-use crate::render::tile::TileResult;
+use crate::render::tile::{Rect, TileResult};
 
 /// Accumulated samples of one pixel.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -36,6 +36,22 @@ impl Film {
                 for c in 0..3 {
                     dst.sum[c] += src.sum[c];
                     dst.sum_sq[c] += src.sum_sq[c];
+                }
+            }
+        }
+    }
+
+    /// Adds a task's sums as the wire carries them (f32, row-major in `rect`). Every render
+    /// path, local or distributed, goes through here, so all give the same bits.
+    pub fn add_traced(&mut self, rect: Rect, sum: &[[f32; 3]], sum_sq: &[[f32; 3]]) {
+        let w = rect.w as usize;
+        for y in 0..rect.h as usize {
+            let row = (rect.y as usize + y) * self.width as usize + rect.x as usize;
+            let dst = &mut self.pixels[row..row + w];
+            for ((d, s), q) in dst.iter_mut().zip(&sum[y * w..]).zip(&sum_sq[y * w..]) {
+                for c in 0..3 {
+                    d.sum[c] += s[c] as f64;
+                    d.sum_sq[c] += q[c] as f64;
                 }
             }
         }

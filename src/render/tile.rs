@@ -70,6 +70,7 @@ pub fn render_tile(
     let grid = match settings.integrator {
         IntegratorKind::Whitted => (settings.spp as f32).sqrt() as u32,
         IntegratorKind::Path => 0,
+        IntegratorKind::Constant => return constant_tile(rect, samples),
     };
     let mut counters = Counters::default();
     let mut nan_samples = 0;
@@ -106,5 +107,22 @@ pub fn render_tile(
         pixels,
         rays: counters.rays,
         nan_samples,
+    }
+}
+
+/// The benchmark integrator's tile: every sample is 1, with no camera ray.
+fn constant_tile(rect: Rect, samples: std::ops::Range<u32>) -> TileResult {
+    let n = samples.len() as f64;
+    TileResult {
+        rect,
+        pixels: vec![
+            PixelSum {
+                sum: [n; 3],
+                sum_sq: [n; 3],
+            };
+            rect.pixel_count() as usize
+        ],
+        rays: 0,
+        nan_samples: 0,
     }
 }

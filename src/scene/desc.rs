@@ -44,7 +44,7 @@ pub struct RenderDesc {
     pub seed: Option<u64>,
 }
 
-/// The two integrators.
+/// The integrators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum IntegratorKind {
@@ -52,6 +52,10 @@ pub enum IntegratorKind {
     Whitted,
     /// An unbiased path tracer with next-event estimation and MIS.
     Path,
+    /// A benchmark of distribution itself: every sample is 1 and no ray is traced, so a
+    /// render measures what the server can hand out and collect.
+    #[value(hide = true)]
+    Constant,
 }
 
 impl IntegratorKind {
@@ -60,6 +64,7 @@ impl IntegratorKind {
         match self {
             IntegratorKind::Whitted => "whitted",
             IntegratorKind::Path => "path",
+            IntegratorKind::Constant => "constant",
         }
     }
 }

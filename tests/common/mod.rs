@@ -1,6 +1,7 @@
 //! Shared helpers for integration tests: scenes written to fresh temporary folders.
 #![allow(dead_code)]
-use distray::render::{Film, RenderStats, Settings, render_local};
+use distray::dist::render_local;
+use distray::render::{Film, RenderStats, Settings};
 use distray::scene::{Camera, LoadedScene, load_scene};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -48,7 +49,8 @@ pub fn render(
     let mut s = Settings::from_scene(&loaded.defaults);
     tweak(&mut s);
     let cam = Camera::new(&loaded.camera, s.width, s.height).unwrap();
-    let (film, stats) = render_local(&loaded.scene, &cam, &s, threads, &|_| {});
+    let (film, stats) =
+        render_local(&loaded.scene, &cam, &s, threads, &|_| {}).expect("the render finishes");
     (loaded, s, film, stats)
 }
 

@@ -1,0 +1,163 @@
+//! What `render` and `serve` share: the scene and render flags, loading and checking the job,
+//! the progress bar, and writing the image and statistics.
+use crate::dist::Load;
+use crate::dist::hash::{hash_files, wire_path};
+use crate::image::write_image;
+use crate::render::{Film, RenderStats, Settings};
+use crate::scene::desc::IntegratorKind;
+use crate::scene::{Camera, LoadedScene, load_scene};
+use anyhow::{Context, Result, bail};
+use std::path::PathBuf;
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct JobArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Camera file, relative to the working directory (overrides the scene's camera).
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+    /// Output image; the extension picks the format (.png or .exr).
+    #[arg(short, long, default_value = "out.png")]
+    pub output: PathBuf,
+    /// Samples per pixel [default: the scene's `[render]` value, else 16].
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Image size, WIDTHxHEIGHT [default: the scene's, else 512x512].
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Seed of every random stream [default: the scene's, else 0].
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Integrator [default: the scene's, else path].
+    #[arg(long, value_enum)]
+    pub integrator: Option<IntegratorKind>,
+    /// Maximum path segments: 1 = emitters seen directly, 2 = direct lighting only
+    /// [default: the scene's, else 8].
+    #[arg(long)]
+    pub max_depth: Option<u32>,
+    /// Write the render's statistics as JSON.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Parses `WxH`.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}`: expected WIDTHxHEIGHT, e.g. 640x480"))?;
+    let p = |v: &str| v.trim().parse::<u32>().map_err(|e| format!("`{s}`: {e}"));
+    let (w, h) = (p(w)?, p(h)?);
+    if w == 0 || h == 0 {
+        return Err(format!("`{s}`: width and height must be positive"));
+    }
+    Ok((w, h))
+}
+
+/// A loaded, checked job.
+pub struct Job {
+    pub args: JobArgs,
+    pub loaded: LoadedScene,
+    pub settings: Settings,
+    pub camera: Camera,
+    pub load_seconds: f64,
+}
+
+impl Job {
+    /// Checks the flags, loads the scene and camera, and settles the settings.
+    pub fn prepare(args: &JobArgs) -> Result<Job> {
+        let ext = args
+            .output
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        if !matches!(ext.as_deref(), Some("png" | "exr")) {
+            bail!(
+                "{}: the output must end in .png or .exr",
+                args.output.display()
+            );
+        }
+        let start = std::time::Instant::now();
+        let loaded = load_scene(&args.scene, args.camera.as_deref())?;
+        let mut settings = Settings::from_scene(&loaded.defaults);
+        if let Some((w, h)) = args.size {
+            settings.width = w;
+            settings.height = h;
+        }
+        if let Some(v) = args.spp {
+            settings.spp = v;
+        }
+        if let Some(v) = args.seed {
+            settings.seed = v;
+        }
+        if let Some(v) = args.integrator {
+            settings.integrator = v;
+        }
+        if let Some(v) = args.max_depth {
+            settings.max_depth = v;
+        }
+        settings.validate().map_err(anyhow::Error::msg)?;
+        let camera = Camera::new(&loaded.camera, settings.width, settings.height)
+            .map_err(|m| anyhow::anyhow!("{}: {m}", loaded.camera_path.display()))?;
+        Ok(Job {
+            args: args.clone(),
+            loaded,
+            settings,
+            camera,
+            load_seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The `Load` message: paths as this process sees them, and every file's hash.
+    pub fn load_message(&self) -> Result<Load> {
+        let files = hash_files(self.loaded.files.iter().map(PathBuf::as_path))
+            .map_err(anyhow::Error::msg)?;
+        Ok(Load {
+            scene: wire_path(&self.loaded.scene_path),
+            camera: wire_path(&self.loaded.camera_path),
+            settings: self.settings,
+            files,
+        })
+    }
+
+    /// A progress bar over camera samples (hidden with `--quiet`).
+    pub fn progress_bar(&self) -> indicatif::ProgressBar {
+        let s = &self.settings;
+        let total = s.width as u64 * s.height as u64 * s.spp as u64;
+        if self.args.quiet {
+            return indicatif::ProgressBar::hidden();
+        }
+        let b = indicatif::ProgressBar::new(total);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% {human_pos}/{human_len} samples, {per_sec}, ETA {eta}",
+            )
+            .expect("a valid template"),
+        );
+        b
+    }
+
+    /// Writes the image and the statistics, and prints the summary.
+    pub fn finish(&self, film: &Film, mut stats: RenderStats) -> Result<()> {
+        stats.load_seconds = self.load_seconds;
+        stats.bvh_build_seconds = self.loaded.scene.info.bvh_build_seconds;
+        write_image(&self.args.output, &film.image(self.settings.spp))?;
+        if let Some(path) = &self.args.stats {
+            let json = serde_json::to_string_pretty(&stats)?;
+            std::fs::write(path, json + "\n")
+                .with_context(|| format!("{}: cannot write the statistics", path.display()))?;
+        }
+        eprintln!("{}", stats.summary());
+        Ok(())
+    }
+}
+
+/// `--threads`, checked.
+pub fn threads_flag(threads: Option<usize>) -> Result<Option<usize>> {
+    match threads {
+        Some(0) => bail!("--threads must be at least 1"),
+        t => Ok(t),
+    }
+}

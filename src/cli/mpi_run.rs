@@ -1,0 +1,58 @@
+//! `distray render` under mpirun or srun: rank 0 serves, the other ranks work.
+use super::job::JobArgs;
+use anyhow::Result;
+
+#[cfg(not(feature = "mpi"))]
+pub fn run(_: &JobArgs, _: Option<usize>) -> Result<()> {
+    anyhow::bail!(
+        "started by an MPI launcher with {} ranks, but this distray was built without MPI; \
+         rebuild with `cargo build --release --features mpi` (or run it without mpirun to render locally)",
+        crate::dist::launch::launched_ranks().unwrap_or(0)
+    )
+}
+
+#[cfg(feature = "mpi")]
+pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
+    use super::job::Job;
+    use crate::dist::mpi::Mpi;
+    use crate::dist::transport::ServerTransport;
+    use crate::dist::{FromDisk, Message, WorkerError, launch, run_worker, serve};
+    use crate::render::RenderStats;
+
+    let mpi = Mpi::init().map_err(anyhow::Error::msg)?;
+    if mpi.rank() == 0 {
+        let mut server = mpi.server();
+        let prepared = Job::prepare(args).and_then(|job| Ok((job.load_message()?, job)));
+        let (load, job) = match prepared {
+            Ok(x) => x,
+            Err(e) => {
+                // Release the workers before reporting.
+                for r in 1..mpi.size() as u32 {
+                    let _ = server.send(r, &Message::Quit);
+                }
+                return Err(e);
+            }
+        };
+        let bar = job.progress_bar();
+        let result = serve(&mut server, &load, &|n| bar.inc(n));
+        bar.finish_and_clear();
+        let (film, report) = result?;
+        drop(server);
+        job.finish(&film, RenderStats::new(&job.settings, &report))
+    } else {
+        let threads = threads.unwrap_or_else(|| launch::default_threads(mpi.workers_here()));
+        let mut link = mpi.link();
+        let (tx, rx) = std::sync::mpsc::channel();
+        match run_worker(&mut link, &tx, &rx, &FromDisk, threads) {
+            Ok(()) => Ok(()),
+            // The server has reported it; end this rank cleanly with a failure status.
+            Err(WorkerError::Refused(reason)) => {
+                Err(anyhow::anyhow!("rank {}: {reason}", mpi.rank()))
+            }
+            Err(e) => {
+                eprintln!("distray: rank {}: {e}; aborting the MPI job", mpi.rank());
+                mpi.abort(1)
+            }
+        }
+    }
+}

@@ -1,0 +1,30 @@
+//! `distray serve`: the TCP server.
+use super::job::{Job, JobArgs};
+use crate::dist::protocol::DEFAULT_MAX_FRAME;
+use crate::dist::serve;
+use crate::dist::tcp::TcpServer;
+use crate::render::RenderStats;
+use anyhow::Result;
+
+#[derive(clap::Args, Debug)]
+pub struct ServeArgs {
+    #[command(flatten)]
+    pub job: JobArgs,
+    /// Address to listen on, HOST:PORT (port 0 picks a free port, printed on stderr).
+    #[arg(long, default_value = "127.0.0.1:7878")]
+    pub listen: String,
+    /// Largest frame accepted from a worker, in bytes.
+    #[arg(long, default_value_t = DEFAULT_MAX_FRAME)]
+    pub max_frame: usize,
+}
+
+pub fn run(a: ServeArgs) -> Result<()> {
+    let job = Job::prepare(&a.job)?;
+    let load = job.load_message()?;
+    let mut tcp = TcpServer::bind(&a.listen, a.max_frame).map_err(anyhow::Error::msg)?;
+    eprintln!("distray: listening on {}", tcp.local_addr());
+    let bar = job.progress_bar();
+    let (film, report) = serve(&mut tcp, &load, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    job.finish(&film, RenderStats::new(&job.settings, &report))
+}

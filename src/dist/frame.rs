@@ -1,0 +1,108 @@
+//! Length-prefixed frames over a byte stream: a 4-byte big-endian length, then the payload.
+//!
+//! The length is checked against the limit before any buffer is reserved, and the payload is
+//! read in bounded chunks, so a peer that announces 4 GiB and sends nothing costs nothing.
+use super::protocol::{DecodeError, Message};
+use std::io::{self, Read, Write};
+
+/// Why a frame could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum FrameError {
+    #[error("the connection closed")]
+    Closed,
+    #[error("the connection closed inside a frame ({got} of {len} bytes)")]
+    Truncated { got: usize, len: usize },
+    #[error(transparent)]
+    Decode(#[from] DecodeError),
+    #[error("{0}")]
+    Io(#[from] io::Error),
+}
+
+/// Writes one message as a frame with a single `write_all`, so TCP_NODELAY sends it at once.
+pub fn write_message(w: &mut impl Write, msg: &Message) -> io::Result<usize> {
+    let len = msg.encoded_len();
+    let mut buf = Vec::with_capacity(4 + len);
+    buf.extend_from_slice(&(len as u32).to_be_bytes());
+    msg.encode_into(&mut buf);
+    w.write_all(&buf)?;
+    Ok(buf.len())
+}
+
+/// Reads one frame's payload; `Closed` on a clean end of stream between frames.
+pub fn read_frame(r: &mut impl Read, limit: usize) -> Result<Vec<u8>, FrameError> {
+    let mut header = [0u8; 4];
+    let mut got = 0;
+    while got < 4 {
+        match r.read(&mut header[got..]) {
+            Ok(0) if got == 0 => return Err(FrameError::Closed),
+            Ok(0) => return Err(FrameError::Truncated { got, len: 4 }),
+            Ok(n) => got += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    let len = u32::from_be_bytes(header) as usize;
+    if len > limit {
+        return Err(DecodeError::TooLarge { len, limit }.into());
+    }
+    // Grow with the data actually received, never by the announced length up front.
+    let mut payload = Vec::with_capacity(len.min(1 << 16));
+    let mut chunk = r.take(len as u64);
+    let n = chunk.read_to_end(&mut payload)?;
+    if n < len {
+        return Err(FrameError::Truncated { got: n, len });
+    }
+    Ok(payload)
+}
+
+/// Reads and decodes one message.
+pub fn read_message(r: &mut impl Read, limit: usize) -> Result<(Message, usize), FrameError> {
+    let payload = read_frame(r, limit)?;
+    Ok((Message::decode(&payload)?, payload.len() + 4))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frames_round_trip_in_sequence() {
+        let mut buf = Vec::new();
+        write_message(&mut buf, &Message::Quit).unwrap();
+        write_message(&mut buf, &Message::Failed { reason: "x".into() }).unwrap();
+        assert_eq!(&buf[..4], &3u32.to_be_bytes());
+        let mut r = &buf[..];
+        assert_eq!(read_message(&mut r, 100).unwrap().0, Message::Quit);
+        assert!(matches!(
+            read_message(&mut r, 100).unwrap().0,
+            Message::Failed { .. }
+        ));
+        assert!(matches!(read_frame(&mut r, 100), Err(FrameError::Closed)));
+    }
+
+    #[test]
+    fn an_oversized_prefix_is_refused_before_allocating() {
+        let bytes = u32::MAX.to_be_bytes();
+        let e = read_frame(&mut &bytes[..], 64 << 20).unwrap_err();
+        assert!(
+            matches!(e, FrameError::Decode(DecodeError::TooLarge { len, .. }) if len == u32::MAX as usize),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn truncated_frames_are_errors() {
+        let mut buf = Vec::new();
+        write_message(
+            &mut buf,
+            &Message::Failed {
+                reason: "a reason".into(),
+            },
+        )
+        .unwrap();
+        for n in 1..buf.len() {
+            let e = read_frame(&mut &buf[..n], 100).unwrap_err();
+            assert!(matches!(e, FrameError::Truncated { .. }), "{n}: {e}");
+        }
+    }
+}

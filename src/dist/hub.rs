@@ -1,0 +1,102 @@
+//! The server side shared by the channel-driven transports (local and TCP): connection
+//! threads post events to one channel, and the server loop blocks on it.
+use super::protocol::Message;
+use super::transport::{PeerId, ServerEvent, Traffic, TransportError};
+use std::collections::HashMap;
+use std::sync::mpsc::{Receiver, Sender};
+
+/// How the server reaches one peer.
+pub trait PeerSender: Send {
+    /// Sends a message and returns the bytes it took on the wire.
+    fn send(&mut self, msg: &Message) -> Result<usize, TransportError>;
+    /// Closes the connection, if there is one.
+    fn close(&mut self) {}
+}
+
+/// What connection threads post.
+pub enum HubEvent<S> {
+    Joined {
+        peer: PeerId,
+        name: String,
+        sender: S,
+    },
+    Message {
+        peer: PeerId,
+        msg: Message,
+        bytes: usize,
+    },
+    Left {
+        peer: PeerId,
+        reason: String,
+    },
+}
+
+/// One event channel and the peers' senders.
+pub struct Hub<S> {
+    rx: Receiver<HubEvent<S>>,
+    peers: HashMap<PeerId, S>,
+    traffic: Traffic,
+}
+
+impl<S: PeerSender> Hub<S> {
+    pub fn new() -> (Self, Sender<HubEvent<S>>) {
+        let (tx, rx) = std::sync::mpsc::channel();
+        (
+            Hub {
+                rx,
+                peers: HashMap::new(),
+                traffic: Traffic::default(),
+            },
+            tx,
+        )
+    }
+
+    /// Blocks on the channel; no polling.
+    pub fn next_event(&mut self) -> Result<ServerEvent, TransportError> {
+        loop {
+            let ev = self
+                .rx
+                .recv()
+                .map_err(|_| TransportError::Other("every connection thread has ended".into()))?;
+            return Ok(match ev {
+                HubEvent::Joined { peer, name, sender } => {
+                    self.peers.insert(peer, sender);
+                    ServerEvent::Joined { peer, name }
+                }
+                HubEvent::Message { peer, msg, bytes } => {
+                    if !self.peers.contains_key(&peer) {
+                        continue; // a dropped peer's last words
+                    }
+                    self.traffic.received += bytes as u64;
+                    ServerEvent::Message { peer, msg }
+                }
+                HubEvent::Left { peer, reason } => {
+                    if self.peers.remove(&peer).is_none() {
+                        continue;
+                    }
+                    ServerEvent::Left { peer, reason }
+                }
+            });
+        }
+    }
+
+    pub fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError> {
+        let sender = self
+            .peers
+            .get_mut(&peer)
+            .ok_or_else(|| TransportError::Gone(format!("peer {peer} was dropped")))?;
+        let n = sender.send(msg)?;
+        self.traffic.sent += n as u64;
+        Ok(())
+    }
+
+    pub fn drop_peer(&mut self, peer: PeerId) {
+        if let Some(mut s) = self.peers.remove(&peer) {
+            s.close();
+        }
+    }
+
+    pub fn traffic(&self) -> Traffic {
+        self.traffic
+    }
+}

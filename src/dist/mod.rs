@@ -1,0 +1,32 @@
+//! Distribution: the protocol, its transports, and the server and worker loops.
+//!
+//! - [`protocol`] is the `Message` enum and its binary encoding; it knows no transport.
+//! - [`transport`] is the pair of traits the loops are written against; [`local`] (in-process
+//!   channels), [`tcp`] and `mpi` (feature `mpi`) implement them.
+//! - [`server`] is the one server loop: guided scheduling ([`schedule`]), checking results and
+//!   filling the film. [`worker`] is the one worker loop.
+//!
+//! Every render, `distray render` included, goes through these loops, so local, TCP and MPI
+//! renders take one code path and give one image, bit for bit.
+pub mod frame;
+pub mod hash;
+pub mod host;
+mod hub;
+pub mod launch;
+pub mod local;
+#[cfg(feature = "mpi")]
+pub mod mpi;
+pub mod protocol;
+pub mod report;
+mod run;
+pub mod schedule;
+pub mod server;
+pub mod tcp;
+pub mod transport;
+pub mod wire;
+pub mod worker;
+
+pub use protocol::{Load, Message};
+pub use run::{render_local, render_local_workers};
+pub use server::{ServeError, serve};
+pub use worker::{FromDisk, Preloaded, WorkerError, run_worker};

@@ -1,0 +1,273 @@
+//! The MPI transport (feature `mpi`): rank 0 serves, every other rank works.
+//!
+//! Each message is one MPI message of bytes whose tag is the message kind. MPI is initialised
+//! with `Threading::Funneled` and only the main thread calls it; render threads post results to
+//! the main thread's inbox.
+//!
+//! **Waiting without burning a core.** Open MPI's blocking receive and probe spin at 100% CPU
+//! until a message arrives, which would cost rank 0 a whole core and take one from each
+//! worker's render threads. So both sides wait with a non-blocking matched probe followed by a
+//! short sleep that doubles up to a cap (200 µs at the server, 1 ms at a worker, whose main
+//! thread also wakes at once when a render thread posts a result). The sleep happens only when
+//! no message is pending: a result waits at most the cap to be collected, which the two tasks
+//! kept in flight per render thread absorb. `DISTRAY_MPI_WAIT=spin` restores MPI's own blocking
+//! probe at rank 0, to measure the difference.
+//!
+//! Every call here goes through rsmpi's safe API; this module contains no `unsafe`.
+use super::protocol::{Kind, Message};
+use super::transport::{
+    PeerId, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
+};
+use mpi::Threading;
+use mpi::environment::Universe;
+use mpi::point_to_point::{MatchedReceiveVec, Status};
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+use std::collections::{HashSet, VecDeque};
+use std::sync::OnceLock;
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::time::Duration;
+
+/// Server's cap on the sleep between probes.
+const SERVER_CAP: Duration = Duration::from_micros(200);
+/// Worker's cap (its main thread also wakes on every finished task).
+const WORKER_CAP: Duration = Duration::from_millis(1);
+/// Probes made back to back before the first sleep.
+const SPINS: u32 = 32;
+
+static MAIN_THREAD: OnceLock<std::thread::ThreadId> = OnceLock::new();
+
+/// An initialised MPI job.
+pub struct Mpi {
+    _universe: Universe,
+    world: SimpleCommunicator,
+    /// Worker ranks on this node (rank 0 does not count: it only serves).
+    workers_here: usize,
+}
+
+impl Mpi {
+    /// Initialises MPI with funneled threading and makes a panic on the main thread abort the
+    /// whole job. Every rank must call it.
+    pub fn init() -> Result<Mpi, String> {
+        let (universe, provided) = mpi::initialize_with_threading(Threading::Funneled)
+            .ok_or("MPI was already initialised")?;
+        if provided < Threading::Funneled {
+            return Err(format!(
+                "the MPI library offers only {provided:?} threading; distray needs Funneled"
+            ));
+        }
+        let world = universe.world();
+        let _ = MAIN_THREAD.set(std::thread::current().id());
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            previous(info);
+            if Some(&std::thread::current().id()) == MAIN_THREAD.get() {
+                eprintln!(
+                    "distray: rank {} panicked; aborting the MPI job",
+                    SimpleCommunicator::world().rank()
+                );
+                SimpleCommunicator::world().abort(101);
+            }
+        }));
+        // Count the worker ranks sharing this node, for the default thread count.
+        let node = world.split_shared(world.rank());
+        let is_root = i32::from(world.rank() == 0);
+        let mut roots = 0i32;
+        node.all_reduce_into(
+            &is_root,
+            &mut roots,
+            mpi::collective::SystemOperation::sum(),
+        );
+        let workers_here = (node.size() - roots).max(1) as usize;
+        Ok(Mpi {
+            _universe: universe,
+            world,
+            workers_here,
+        })
+    }
+
+    pub fn rank(&self) -> i32 {
+        self.world.rank()
+    }
+
+    pub fn size(&self) -> usize {
+        self.world.size() as usize
+    }
+
+    pub fn workers_here(&self) -> usize {
+        self.workers_here
+    }
+
+    /// Ends every rank of the job now.
+    pub fn abort(&self, code: i32) -> ! {
+        self.world.abort(code)
+    }
+
+    /// Rank 0's transport.
+    pub fn server(&self) -> MpiServer<'_> {
+        MpiServer {
+            world: &self.world,
+            pending: (1..self.world.size() as PeerId).collect(),
+            traffic: Traffic::default(),
+            dropped: HashSet::new(),
+            quit: HashSet::new(),
+            spin: spin_wait(),
+        }
+    }
+
+    /// A worker rank's link to rank 0.
+    pub fn link(&self) -> MpiLink<'_> {
+        MpiLink { world: &self.world }
+    }
+}
+
+fn spin_wait() -> bool {
+    std::env::var("DISTRAY_MPI_WAIT").is_ok_and(|v| v == "spin")
+}
+
+/// Probes until `probe` finds a message, sleeping between tries with a doubling pause.
+fn wait_for<T>(mut probe: impl FnMut() -> Option<T>, cap: Duration) -> T {
+    let mut pause = Duration::from_micros(5);
+    let mut tries = 0u32;
+    loop {
+        if let Some(x) = probe() {
+            return x;
+        }
+        tries += 1;
+        if tries > SPINS {
+            std::thread::sleep(pause);
+            pause = (pause * 2).min(cap);
+        }
+    }
+}
+
+fn decode(bytes: &[u8], status: Status) -> Result<Message, String> {
+    let msg = Message::decode(bytes).map_err(|e| format!("bad message: {e}"))?;
+    if msg.kind() as i32 != status.tag() {
+        return Err(format!(
+            "a {:?} message under tag {} ({:?})",
+            msg.kind(),
+            status.tag(),
+            Kind::from_u8(status.tag() as u8)
+        ));
+    }
+    Ok(msg)
+}
+
+/// Rank 0's side.
+pub struct MpiServer<'a> {
+    world: &'a SimpleCommunicator,
+    /// Ranks not yet announced as joined.
+    pending: VecDeque<PeerId>,
+    traffic: Traffic,
+    dropped: HashSet<PeerId>,
+    quit: HashSet<PeerId>,
+    spin: bool,
+}
+
+impl ServerTransport for MpiServer<'_> {
+    fn name(&self) -> &'static str {
+        "mpi"
+    }
+    fn ranks(&self) -> usize {
+        self.world.size() as usize
+    }
+    fn open_membership(&self) -> bool {
+        false
+    }
+    fn next_event(&mut self) -> Result<ServerEvent, TransportError> {
+        if let Some(peer) = self.pending.pop_front() {
+            return Ok(ServerEvent::Joined {
+                peer,
+                name: format!("rank {peer}"),
+            });
+        }
+        loop {
+            let any = self.world.any_process();
+            let (msg, status) = if self.spin {
+                any.matched_probe()
+            } else {
+                wait_for(|| any.immediate_matched_probe(), SERVER_CAP)
+            };
+            let (bytes, _) = (msg, status).matched_receive_vec::<u8>();
+            let peer = status.source_rank() as PeerId;
+            self.traffic.received += bytes.len() as u64;
+            if self.dropped.contains(&peer) {
+                continue;
+            }
+            return Ok(match decode(&bytes, status) {
+                Ok(msg) => ServerEvent::Message { peer, msg },
+                Err(reason) => ServerEvent::Left { peer, reason },
+            });
+        }
+    }
+    fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError> {
+        if matches!(msg, Message::Quit) && !self.quit.insert(peer) {
+            return Ok(()); // told already
+        }
+        let bytes = msg.encode();
+        self.world
+            .process_at_rank(peer as i32)
+            .send_with_tag(&bytes[..], msg.kind() as i32);
+        self.traffic.sent += bytes.len() as u64;
+        Ok(())
+    }
+    fn drop_peer(&mut self, peer: PeerId) {
+        // A rank cannot leave an MPI job: tell it to stop, and ignore what it still sends.
+        let _ = self.send(peer, &Message::Quit);
+        self.dropped.insert(peer);
+    }
+    fn traffic(&self) -> Traffic {
+        self.traffic
+    }
+}
+
+/// A worker rank's side.
+pub struct MpiLink<'a> {
+    world: &'a SimpleCommunicator,
+}
+
+impl MpiLink<'_> {
+    fn receive(&self, msg: mpi::point_to_point::Message, status: Status) -> WorkerEvent {
+        let (bytes, _) = (msg, status).matched_receive_vec::<u8>();
+        match decode(&bytes, status) {
+            Ok(m) => WorkerEvent::Server(m),
+            Err(e) => WorkerEvent::ServerGone(format!("rank 0 sent {e}")),
+        }
+    }
+}
+
+impl WorkerLink for MpiLink<'_> {
+    fn send(&mut self, msg: &Message) -> Result<(), TransportError> {
+        let bytes = msg.encode();
+        self.world
+            .process_at_rank(0)
+            .send_with_tag(&bytes[..], msg.kind() as i32);
+        Ok(())
+    }
+
+    fn next_event(&mut self, inbox: &Receiver<WorkerEvent>) -> Result<WorkerEvent, TransportError> {
+        let root = self.world.process_at_rank(0);
+        let mut pause = Duration::from_micros(5);
+        let mut tries = 0u32;
+        loop {
+            if let Ok(ev) = inbox.try_recv() {
+                return Ok(ev);
+            }
+            if let Some((m, s)) = root.immediate_matched_probe() {
+                return Ok(self.receive(m, s));
+            }
+            tries += 1;
+            if tries > SPINS {
+                // Wakes at once if a render thread finishes a task.
+                match inbox.recv_timeout(pause) {
+                    Ok(ev) => return Ok(ev),
+                    Err(RecvTimeoutError::Timeout) => pause = (pause * 2).min(WORKER_CAP),
+                    Err(RecvTimeoutError::Disconnected) => {
+                        return Err(TransportError::Other("the inbox closed".into()));
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,606 @@
+//! The messages between server and workers, and their binary encoding.
+//!
+//! The protocol knows nothing of its transports: a message encodes to one byte payload and
+//! decodes from one. Framing (TCP's length prefix) and routing (MPI's ranks and tags) belong to
+//! the transports.
+//!
+//! Every payload starts with the protocol version (u16) and the message kind (u8); all fields
+//! are little-endian. A decoder fed any bytes returns a message or a [`DecodeError`], never
+//! panics, and never allocates more than the payload it was given.
+//!
+//! Work is handed out as **tile rectangles** with a sample range, not as pixel spans: a
+//! rectangle is 16 bytes whatever its size, keeps the rays of one task coherent, and maps
+//! straight onto the film. Guided scheduling varies the rectangles' size, which spans would
+//! buy only for irregular pixel sets that distray never needs.
+use super::wire::{Reader, Writer};
+use crate::render::{Rect, Settings};
+use crate::scene::desc::IntegratorKind;
+use std::ops::Range;
+
+/// Bumped whenever an encoding changes.
+pub const VERSION: u16 = 1;
+
+/// The default limit on one frame, checked before anything is allocated.
+pub const DEFAULT_MAX_FRAME: usize = 64 << 20;
+
+/// A file the render depends on and the SHA-256 of its contents.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FileHash {
+    /// As the server names it: relative to the working directory when it lies inside it.
+    pub path: String,
+    pub sha256: [u8; 32],
+}
+
+/// Server → worker: load this scene and camera, to render with these settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Load {
+    pub scene: String,
+    pub camera: String,
+    pub settings: Settings,
+    /// The scene file, the camera file and every asset, in that order.
+    pub files: Vec<FileHash>,
+}
+
+/// Server → worker: render samples `samples` of every pixel of `rect`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Task {
+    pub id: u64,
+    pub rect: Rect,
+    pub samples: Range<u32>,
+}
+
+/// What a task cost the worker.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TaskStats {
+    pub rays: u64,
+    /// Thread time spent rendering the task.
+    pub busy_seconds: f64,
+    /// Samples whose radiance was NaN or infinite, replaced by zero.
+    pub nan_samples: u64,
+}
+
+/// Worker → server: the sums of a finished task.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Traced {
+    pub task: u64,
+    pub rect: Rect,
+    pub samples: Range<u32>,
+    /// Per pixel, row-major in `rect`: the sum of the samples' RGB.
+    pub sum: Vec<[f32; 3]>,
+    /// Per pixel: the sum of the samples' squared RGB, for error estimates.
+    pub sum_sq: Vec<[f32; 3]>,
+    pub stats: TaskStats,
+}
+
+/// Worker → server: ready, with this many render threads.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Loaded {
+    pub threads: u32,
+    /// The worker's host name, for messages and statistics.
+    pub host: String,
+}
+
+/// Every message of the protocol.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Message {
+    Load(Box<Load>),
+    Trace(Task),
+    Quit,
+    Loaded(Loaded),
+    Traced(Box<Traced>),
+    /// The worker cannot go on (it cannot load the scene, or its files differ).
+    Failed {
+        reason: String,
+    },
+}
+
+/// Why a payload is not a message.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum DecodeError {
+    #[error("empty frame")]
+    Empty,
+    #[error("protocol version {got}, but this build speaks version {want}")]
+    Version { got: u16, want: u16 },
+    #[error("unknown message kind {0}")]
+    UnknownKind(u8),
+    #[error("truncated frame: {what} needs {need} bytes, {have} left")]
+    Truncated {
+        what: &'static str,
+        need: usize,
+        have: usize,
+    },
+    #[error("{0} bytes after the end of the message")]
+    Trailing(usize),
+    #[error("invalid field: {0}")]
+    Invalid(String),
+    #[error("frame of {len} bytes exceeds the limit of {limit}")]
+    TooLarge { len: usize, limit: usize },
+}
+
+/// The message kinds; their numbers are the wire's kind byte and the MPI tags.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Kind {
+    Load = 1,
+    Trace = 2,
+    Quit = 3,
+    Loaded = 4,
+    Traced = 5,
+    Failed = 6,
+}
+
+impl Kind {
+    pub fn from_u8(v: u8) -> Option<Kind> {
+        Some(match v {
+            1 => Kind::Load,
+            2 => Kind::Trace,
+            3 => Kind::Quit,
+            4 => Kind::Loaded,
+            5 => Kind::Traced,
+            6 => Kind::Failed,
+            _ => return None,
+        })
+    }
+}
+
+impl Message {
+    pub fn kind(&self) -> Kind {
+        match self {
+            Message::Load(_) => Kind::Load,
+            Message::Trace(_) => Kind::Trace,
+            Message::Quit => Kind::Quit,
+            Message::Loaded(_) => Kind::Loaded,
+            Message::Traced(_) => Kind::Traced,
+            Message::Failed { .. } => Kind::Failed,
+        }
+    }
+
+    /// The payload's size in bytes, without encoding it.
+    pub fn encoded_len(&self) -> usize {
+        3 + match self {
+            Message::Load(l) => {
+                4 + l.scene.len()
+                    + 4
+                    + l.camera.len()
+                    + SETTINGS_LEN
+                    + 4
+                    + l.files.iter().map(|f| 4 + f.path.len() + 32).sum::<usize>()
+            }
+            Message::Trace(_) => TASK_LEN,
+            Message::Quit => 0,
+            Message::Loaded(l) => 4 + 4 + l.host.len(),
+            Message::Traced(t) => TASK_LEN + 24 + t.sum.len() * 24,
+            Message::Failed { reason } => 4 + reason.len(),
+        }
+    }
+
+    /// The binary payload.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.encoded_len());
+        self.encode_into(&mut out);
+        out
+    }
+
+    /// Appends the payload to `out` (a transport may have put its own header there first).
+    pub fn encode_into(&self, out: &mut Vec<u8>) {
+        let start = out.len();
+        let mut w = Writer {
+            bytes: std::mem::take(out),
+        };
+        w.bytes.reserve(self.encoded_len());
+        w.u16(VERSION);
+        w.u8(self.kind() as u8);
+        match self {
+            Message::Load(l) => {
+                w.str(&l.scene);
+                w.str(&l.camera);
+                write_settings(&mut w, &l.settings);
+                w.u32(l.files.len() as u32);
+                for f in &l.files {
+                    w.str(&f.path);
+                    w.raw(&f.sha256);
+                }
+            }
+            Message::Trace(t) => write_task(&mut w, t.id, t.rect, &t.samples),
+            Message::Quit => {}
+            Message::Loaded(l) => {
+                w.u32(l.threads);
+                w.str(&l.host);
+            }
+            Message::Traced(t) => {
+                write_task(&mut w, t.task, t.rect, &t.samples);
+                w.u64(t.stats.rays);
+                w.f64(t.stats.busy_seconds);
+                w.u64(t.stats.nan_samples);
+                w.f32s(&t.sum);
+                w.f32s(&t.sum_sq);
+            }
+            Message::Failed { reason } => w.str(reason),
+        }
+        debug_assert_eq!(w.bytes.len() - start, self.encoded_len());
+        *out = w.bytes;
+    }
+
+    /// Decodes one payload. Checks the version, the kind, every length and that nothing
+    /// trails; a `Traced` must carry exactly one value per pixel of its rectangle.
+    pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
+        if bytes.is_empty() {
+            return Err(DecodeError::Empty);
+        }
+        let mut r = Reader::new(bytes);
+        let version = r.u16("version")?;
+        if version != VERSION {
+            return Err(DecodeError::Version {
+                got: version,
+                want: VERSION,
+            });
+        }
+        let kind_byte = r.u8("kind")?;
+        let kind = Kind::from_u8(kind_byte).ok_or(DecodeError::UnknownKind(kind_byte))?;
+        let msg = match kind {
+            Kind::Load => {
+                let scene = r.str("scene path")?;
+                let camera = r.str("camera path")?;
+                let settings = read_settings(&mut r)?;
+                let n = r.u32("file count")? as usize;
+                // Each entry takes at least 36 bytes: refuse counts the payload cannot hold.
+                if n > r.remaining() / 36 {
+                    return Err(DecodeError::Invalid(format!(
+                        "{n} files cannot fit in {} bytes",
+                        r.remaining()
+                    )));
+                }
+                let mut files = Vec::with_capacity(n);
+                for _ in 0..n {
+                    let path = r.str("file path")?;
+                    let sha256 = r.digest("file hash")?;
+                    files.push(FileHash { path, sha256 });
+                }
+                Message::Load(Box::new(Load {
+                    scene,
+                    camera,
+                    settings,
+                    files,
+                }))
+            }
+            Kind::Trace => {
+                let (id, rect, samples) = read_task(&mut r)?;
+                Message::Trace(Task { id, rect, samples })
+            }
+            Kind::Quit => Message::Quit,
+            Kind::Loaded => {
+                let threads = r.u32("threads")?;
+                if threads == 0 {
+                    return Err(DecodeError::Invalid("a worker with 0 threads".into()));
+                }
+                Message::Loaded(Loaded {
+                    threads,
+                    host: r.str("host")?,
+                })
+            }
+            Kind::Traced => {
+                let (task, rect, samples) = read_task(&mut r)?;
+                let stats = TaskStats {
+                    rays: r.u64("rays")?,
+                    busy_seconds: r.f64("busy seconds")?,
+                    nan_samples: r.u64("NaN samples")?,
+                };
+                if !stats.busy_seconds.is_finite() || stats.busy_seconds < 0.0 {
+                    return Err(DecodeError::Invalid(format!(
+                        "busy seconds {}",
+                        stats.busy_seconds
+                    )));
+                }
+                let n = rect.pixel_count();
+                if n.saturating_mul(24) != r.remaining() as u64 {
+                    return Err(DecodeError::Invalid(format!(
+                        "a {}x{} rectangle needs {} bytes of pixels, the frame has {}",
+                        rect.w,
+                        rect.h,
+                        n.saturating_mul(24),
+                        r.remaining()
+                    )));
+                }
+                let sum = r.f32s(n as usize, "pixel sums")?;
+                let sum_sq = r.f32s(n as usize, "pixel sums of squares")?;
+                Message::Traced(Box::new(Traced {
+                    task,
+                    rect,
+                    samples,
+                    sum,
+                    sum_sq,
+                    stats,
+                }))
+            }
+            Kind::Failed => Message::Failed {
+                reason: r.str("reason")?,
+            },
+        };
+        r.finish()?;
+        Ok(msg)
+    }
+}
+
+const SETTINGS_LEN: usize = 4 + 4 + 4 + 1 + 4 + 8;
+const TASK_LEN: usize = 8 + 16 + 8;
+
+fn write_settings(w: &mut Writer, s: &Settings) {
+    w.u32(s.width);
+    w.u32(s.height);
+    w.u32(s.spp);
+    w.u8(match s.integrator {
+        IntegratorKind::Whitted => 0,
+        IntegratorKind::Path => 1,
+        IntegratorKind::Constant => 2,
+    });
+    w.u32(s.max_depth);
+    w.u64(s.seed);
+}
+
+fn read_settings(r: &mut Reader) -> Result<Settings, DecodeError> {
+    let width = r.u32("width")?;
+    let height = r.u32("height")?;
+    let spp = r.u32("spp")?;
+    let integrator = match r.u8("integrator")? {
+        0 => IntegratorKind::Whitted,
+        1 => IntegratorKind::Path,
+        2 => IntegratorKind::Constant,
+        k => return Err(DecodeError::Invalid(format!("integrator {k}"))),
+    };
+    let s = Settings {
+        width,
+        height,
+        spp,
+        integrator,
+        max_depth: r.u32("max depth")?,
+        seed: r.u64("seed")?,
+    };
+    s.validate().map_err(DecodeError::Invalid)?;
+    Ok(s)
+}
+
+fn write_task(w: &mut Writer, id: u64, rect: Rect, samples: &Range<u32>) {
+    w.u64(id);
+    w.u32(rect.x);
+    w.u32(rect.y);
+    w.u32(rect.w);
+    w.u32(rect.h);
+    w.u32(samples.start);
+    w.u32(samples.end);
+}
+
+fn read_task(r: &mut Reader) -> Result<(u64, Rect, Range<u32>), DecodeError> {
+    let id = r.u64("task id")?;
+    let rect = Rect {
+        x: r.u32("x")?,
+        y: r.u32("y")?,
+        w: r.u32("width")?,
+        h: r.u32("height")?,
+    };
+    let samples = r.u32("first sample")?..r.u32("end sample")?;
+    if rect.w == 0 || rect.h == 0 || samples.is_empty() {
+        return Err(DecodeError::Invalid(format!(
+            "empty task: {}x{} pixels, samples {}..{}",
+            rect.w, rect.h, samples.start, samples.end
+        )));
+    }
+    if rect.x.checked_add(rect.w).is_none() || rect.y.checked_add(rect.h).is_none() {
+        return Err(DecodeError::Invalid("rectangle overflows u32".into()));
+    }
+    Ok((id, rect, samples))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings() -> Settings {
+        Settings {
+            width: 64,
+            height: 48,
+            spp: 9,
+            integrator: IntegratorKind::Whitted,
+            max_depth: 6,
+            seed: 0xdead_beef_1234,
+        }
+    }
+
+    fn traced() -> Message {
+        let rect = Rect {
+            x: 8,
+            y: 16,
+            w: 3,
+            h: 2,
+        };
+        Message::Traced(Box::new(Traced {
+            task: 77,
+            rect,
+            samples: 4..9,
+            sum: (0..6).map(|i| [i as f32, 0.5, -0.0]).collect(),
+            sum_sq: (0..6).map(|i| [1e-30, i as f32 * 3.0, f32::MAX]).collect(),
+            stats: TaskStats {
+                rays: 123456789012,
+                busy_seconds: 0.25,
+                nan_samples: 3,
+            },
+        }))
+    }
+
+    fn all() -> Vec<Message> {
+        vec![
+            Message::Load(Box::new(Load {
+                scene: "scenes/cornell.toml".into(),
+                camera: "cameras/a camera é.toml".into(),
+                settings: settings(),
+                files: vec![
+                    FileHash {
+                        path: "scenes/cornell.toml".into(),
+                        sha256: [7; 32],
+                    },
+                    FileHash {
+                        path: "x".into(),
+                        sha256: [0; 32],
+                    },
+                ],
+            })),
+            Message::Trace(Task {
+                id: u64::MAX,
+                rect: Rect {
+                    x: 0,
+                    y: 0,
+                    w: 16,
+                    h: 16,
+                },
+                samples: 0..u32::MAX,
+            }),
+            Message::Quit,
+            Message::Loaded(Loaded {
+                threads: 8,
+                host: "node17".into(),
+            }),
+            traced(),
+            Message::Failed {
+                reason: "scenes/cornell.toml: content differs".into(),
+            },
+        ]
+    }
+
+    #[test]
+    fn every_message_round_trips_bit_for_bit() {
+        for m in all() {
+            let bytes = m.encode();
+            assert_eq!(bytes.len(), m.encoded_len(), "{m:?}");
+            assert_eq!(&bytes[..2], &VERSION.to_le_bytes());
+            assert_eq!(bytes[2], m.kind() as u8);
+            let back = Message::decode(&bytes).unwrap();
+            assert_eq!(back, m);
+            assert_eq!(back.encode(), bytes);
+        }
+    }
+
+    #[test]
+    fn every_truncation_is_an_error_not_a_panic() {
+        for m in all() {
+            let bytes = m.encode();
+            for n in 0..bytes.len() {
+                assert!(Message::decode(&bytes[..n]).is_err(), "{m:?} cut at {n}");
+            }
+        }
+    }
+
+    #[test]
+    fn trailing_bytes_are_refused() {
+        let mut bytes = Message::Quit.encode();
+        bytes.push(0);
+        assert_eq!(Message::decode(&bytes), Err(DecodeError::Trailing(1)));
+    }
+
+    #[test]
+    fn unknown_kind_and_version_are_named() {
+        let mut bytes = Message::Quit.encode();
+        bytes[2] = 42;
+        assert_eq!(Message::decode(&bytes), Err(DecodeError::UnknownKind(42)));
+        let mut bytes = Message::Quit.encode();
+        bytes[0] = 99;
+        let e = Message::decode(&bytes).unwrap_err();
+        assert!(e.to_string().contains("version 99"), "{e}");
+    }
+
+    #[test]
+    fn hostile_lengths_allocate_nothing() {
+        // A string length of 4 GiB in a tiny frame.
+        let mut w = Writer::default();
+        w.u16(VERSION);
+        w.u8(Kind::Failed as u8);
+        w.u32(u32::MAX);
+        assert!(matches!(
+            Message::decode(&w.bytes),
+            Err(DecodeError::Truncated { .. })
+        ));
+        // A Traced whose rectangle claims 2^64 pixels.
+        let mut w = Writer::default();
+        w.u16(VERSION);
+        w.u8(Kind::Traced as u8);
+        write_task(
+            &mut w,
+            1,
+            Rect {
+                x: 0,
+                y: 0,
+                w: u32::MAX,
+                h: u32::MAX,
+            },
+            &(0..1),
+        );
+        w.u64(0);
+        w.f64(0.0);
+        w.u64(0);
+        assert!(matches!(
+            Message::decode(&w.bytes),
+            Err(DecodeError::Invalid(_))
+        ));
+        // A Load claiming 2^32-1 files.
+        let mut w = Writer::default();
+        w.u16(VERSION);
+        w.u8(Kind::Load as u8);
+        w.str("a");
+        w.str("b");
+        write_settings(&mut w, &settings());
+        w.u32(u32::MAX);
+        assert!(matches!(
+            Message::decode(&w.bytes),
+            Err(DecodeError::Invalid(_))
+        ));
+    }
+
+    #[test]
+    fn a_pixel_count_that_does_not_match_the_rectangle_is_refused() {
+        let mut bytes = traced().encode();
+        bytes.truncate(bytes.len() - 24);
+        assert!(matches!(
+            Message::decode(&bytes),
+            Err(DecodeError::Invalid(_))
+        ));
+    }
+
+    #[test]
+    fn invalid_settings_and_empty_tasks_are_refused() {
+        let mut m = all().remove(0);
+        if let Message::Load(l) = &mut m {
+            l.settings.spp = 0;
+        }
+        assert!(matches!(
+            Message::decode(&m.encode()),
+            Err(DecodeError::Invalid(_))
+        ));
+        let t = Message::Trace(Task {
+            id: 1,
+            rect: Rect {
+                x: 0,
+                y: 0,
+                w: 0,
+                h: 4,
+            },
+            samples: 0..1,
+        });
+        assert!(Message::decode(&t.encode()).is_err());
+    }
+
+    #[test]
+    fn random_bytes_never_panic() {
+        let mut state = 0x1234_5678_u64;
+        for len in 0..400 {
+            let mut bytes: Vec<u8> = (0..len)
+                .map(|_| {
+                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    (state >> 56) as u8
+                })
+                .collect();
+            if len >= 3 {
+                bytes[..2].copy_from_slice(&VERSION.to_le_bytes());
+                bytes[2] = 1 + (len % 6) as u8;
+            }
+            let _ = Message::decode(&bytes);
+        }
+    }
+}

@@ -1,0 +1,55 @@
+//! In-process renders: the server loop on the calling thread, workers on threads.
+use super::local::{LocalServer, LocalWorker};
+use super::protocol::Load;
+use super::server::{ServeError, serve};
+use super::worker::{Preloaded, run_worker};
+use crate::render::{Film, RenderStats, Settings};
+use crate::scene::{Camera, Scene};
+
+/// Renders with one in-process worker of `threads` render threads: `distray render`'s path.
+pub fn render_local(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &Settings,
+    threads: usize,
+    progress: &dyn Fn(u64),
+) -> Result<(Film, RenderStats), ServeError> {
+    render_local_workers(scene, camera, settings, &[threads], progress)
+}
+
+/// Renders with one in-process worker per entry of `threads`, each with that many threads.
+pub fn render_local_workers(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &Settings,
+    threads: &[usize],
+    progress: &dyn Fn(u64),
+) -> Result<(Film, RenderStats), ServeError> {
+    let mut server = LocalServer::new();
+    let workers: Vec<(LocalWorker, usize)> =
+        threads.iter().map(|&t| (server.add_worker(), t)).collect();
+    let load = Load {
+        scene: String::new(),
+        camera: String::new(),
+        settings: *settings,
+        files: Vec::new(),
+    };
+    let source = Preloaded { scene, camera };
+    let (film, report) = std::thread::scope(|s| {
+        for (w, t) in workers {
+            let source = &source;
+            s.spawn(move || {
+                let LocalWorker {
+                    mut link,
+                    inbox_tx,
+                    inbox,
+                } = w;
+                if let Err(e) = run_worker(&mut link, &inbox_tx, &inbox, source, t) {
+                    eprintln!("distray: local worker: {e}");
+                }
+            });
+        }
+        serve(&mut server, &load, progress)
+    })?;
+    Ok((film, RenderStats::new(settings, &report)))
+}

@@ -1,0 +1,205 @@
+//! Guided scheduling: the queue of tasks that workers pull.
+//!
+//! The frame is cut lazily, in scanline order of 8-row bands, into rectangles whose size is a
+//! share of the work left: `remaining / (2 × render threads)`, clamped to a minimum that keeps
+//! the per-message cost small and a maximum that lets workers joining late find work. Tasks are
+//! therefore large at the start and shrink towards the end, so no worker finishes last by much.
+//! Tasks of a departed worker go back to the front of the queue under new ids (a late answer
+//! for the old id is recognised and ignored).
+//!
+//! Task shapes never change the image: a pixel's value depends only on (seed, pixel, sample).
+use super::protocol::Task;
+use crate::render::Rect;
+use std::collections::VecDeque;
+use std::ops::Range;
+
+/// Band height: tasks narrower than the frame are this many rows tall.
+pub const BAND: u32 = 8;
+/// Task widths are multiples of this (except at the frame's right edge).
+const STEP: u32 = 8;
+/// Camera samples a task carries at least (unless the frame is smaller) ...
+const MIN_SAMPLES: u64 = 1 << 12;
+/// ... and at most.
+const MAX_SAMPLES: u64 = 1 << 16;
+
+/// The queue of work for one frame.
+#[derive(Debug)]
+pub struct Scheduler {
+    width: u32,
+    height: u32,
+    samples: Range<u32>,
+    /// Next unassigned pixel of the scanline-of-bands order.
+    x: u32,
+    y: u32,
+    requeued: VecDeque<(Rect, Range<u32>)>,
+    remaining_pixels: u64,
+    next_id: u64,
+}
+
+impl Scheduler {
+    /// Every pixel of a `width`×`height` frame, for sample indices `samples`.
+    pub fn new(width: u32, height: u32, samples: Range<u32>) -> Self {
+        Scheduler {
+            width,
+            height,
+            samples,
+            x: 0,
+            y: 0,
+            requeued: VecDeque::new(),
+            remaining_pixels: width as u64 * height as u64,
+            next_id: 1,
+        }
+    }
+
+    /// Pixels not yet handed out (re-queued ones included).
+    pub fn remaining_pixels(&self) -> u64 {
+        self.remaining_pixels
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.remaining_pixels == 0
+    }
+
+    /// The pixel count the next fresh task aims for, with `threads` render threads at work.
+    pub fn target_pixels(&self, threads: u32) -> u64 {
+        let spp = self.samples.len().max(1) as u64;
+        let min = (MIN_SAMPLES / spp).max(64);
+        let max = (MAX_SAMPLES / spp).max(min);
+        (self.remaining_pixels / (2 * threads.max(1) as u64)).clamp(min, max)
+    }
+
+    /// The next task, or `None` when every pixel has been handed out.
+    pub fn next(&mut self, threads: u32) -> Option<Task> {
+        let (rect, samples) = match self.requeued.pop_front() {
+            Some(t) => t,
+            None => (self.cut(self.target_pixels(threads))?, self.samples.clone()),
+        };
+        self.remaining_pixels -= rect.pixel_count();
+        let id = self.next_id;
+        self.next_id += 1;
+        Some(Task { id, rect, samples })
+    }
+
+    /// Puts a task back; it is handed out again first, under a new id.
+    pub fn requeue(&mut self, task: Task) {
+        self.remaining_pixels += task.rect.pixel_count();
+        self.requeued.push_back((task.rect, task.samples));
+    }
+
+    /// Cuts the next rectangle of about `n` pixels from the unassigned part of the frame.
+    fn cut(&mut self, n: u64) -> Option<Rect> {
+        if self.y >= self.height {
+            return None;
+        }
+        let band = BAND.min(self.height - self.y);
+        let w = self.width as u64;
+        if self.x == 0 && n >= w * band as u64 {
+            // Whole bands: full-width rows.
+            let bands = (n / (w * BAND as u64)).max(1) as u32;
+            let rows = (bands * BAND).min(self.height - self.y);
+            let r = Rect {
+                x: 0,
+                y: self.y,
+                w: self.width,
+                h: rows,
+            };
+            self.y += rows;
+            return Some(r);
+        }
+        let cols = n.div_ceil(band as u64).div_ceil(STEP as u64) * STEP as u64;
+        let mut cols = cols.min((self.width - self.x) as u64) as u32;
+        // Never leave a sliver narrower than STEP at the end of a band.
+        if self.width - self.x - cols < STEP {
+            cols = self.width - self.x;
+        }
+        let r = Rect {
+            x: self.x,
+            y: self.y,
+            w: cols,
+            h: band,
+        };
+        self.x += cols;
+        if self.x >= self.width {
+            self.x = 0;
+            self.y += band;
+        }
+        Some(r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn drain(s: &mut Scheduler, threads: u32) -> Vec<Task> {
+        std::iter::from_fn(|| s.next(threads)).collect()
+    }
+
+    fn assert_exact_cover(width: u32, height: u32, tasks: &[Task]) {
+        let mut seen = vec![0u8; (width * height) as usize];
+        for t in tasks {
+            let r = t.rect;
+            assert!(r.x + r.w <= width && r.y + r.h <= height, "{r:?}");
+            for y in r.y..r.y + r.h {
+                for x in r.x..r.x + r.w {
+                    seen[(y * width + x) as usize] += 1;
+                }
+            }
+        }
+        assert!(seen.iter().all(|&c| c == 1), "every pixel exactly once");
+    }
+
+    #[test]
+    fn tasks_cover_every_pixel_exactly_once() {
+        for &(w, h, spp, threads) in &[
+            (512, 512, 16, 2),
+            (1, 1, 1, 1),
+            (37, 5, 1, 7),
+            (1000, 3, 64, 3),
+            (3840, 2160, 4, 64),
+            (9, 1000, 1024, 1),
+        ] {
+            let mut s = Scheduler::new(w, h, 0..spp);
+            let tasks = drain(&mut s, threads);
+            assert_exact_cover(w, h, &tasks);
+            assert!(s.is_empty());
+            let ids: std::collections::HashSet<_> = tasks.iter().map(|t| t.id).collect();
+            assert_eq!(ids.len(), tasks.len());
+        }
+    }
+
+    #[test]
+    fn task_sizes_shrink_towards_the_end() {
+        let mut s = Scheduler::new(1920, 1080, 0..16);
+        let tasks = drain(&mut s, 8);
+        let first = tasks[0].rect.pixel_count();
+        let last = tasks.last().unwrap().rect.pixel_count();
+        assert!(first >= 8 * last, "first {first}, last {last}");
+        // Never below the minimum, except the frame's ragged edges.
+        assert!(
+            tasks
+                .iter()
+                .all(|t| t.rect.pixel_count() >= 8 * 8 || t.rect.x + t.rect.w == 1920)
+        );
+    }
+
+    #[test]
+    fn requeued_tasks_come_back_first_with_new_ids() {
+        let mut s = Scheduler::new(64, 64, 0..4);
+        let a = s.next(1).unwrap();
+        let b = s.next(1).unwrap();
+        let left = s.remaining_pixels();
+        s.requeue(a.clone());
+        assert_eq!(s.remaining_pixels(), left + a.rect.pixel_count());
+        let again = s.next(1).unwrap();
+        assert_eq!(
+            (again.rect, again.samples.clone()),
+            (a.rect, a.samples.clone())
+        );
+        assert!(again.id > b.id);
+        let mut rest = drain(&mut s, 1);
+        rest.push(again);
+        rest.push(b);
+        assert_exact_cover(64, 64, &rest);
+    }
+}

@@ -1,0 +1,281 @@
+//! The server loop, written once for every transport.
+//!
+//! It answers each new worker with `Load`, keeps every ready worker at least two tasks ahead
+//! (two per render thread), checks each `Traced` against what that worker was given, adds it to
+//! the film and sends `Quit` to everyone when the frame is done. It blocks in
+//! [`ServerTransport::next_event`] between events and does nothing else, so its CPU cost is the
+//! cost of the messages.
+use super::host;
+use super::protocol::{Load, Message, Task, Traced};
+use super::report::{DistReport, WorkerStats};
+use super::schedule::Scheduler;
+use super::transport::{PeerId, ServerEvent, ServerTransport};
+use crate::render::Film;
+use std::collections::{BTreeMap, HashMap};
+use std::time::Instant;
+
+/// Why a render could not finish.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error("no worker is left to render{}", list(.0))]
+    NoWorkers(Vec<String>),
+    #[error("transport: {0}")]
+    Transport(#[from] super::transport::TransportError),
+}
+
+fn list(failures: &[String]) -> String {
+    if failures.is_empty() {
+        String::new()
+    } else {
+        format!(":\n  {}", failures.join("\n  "))
+    }
+}
+
+struct Peer {
+    name: String,
+    threads: u32,
+    ready_at: Option<Instant>,
+    in_flight: HashMap<u64, Task>,
+    stats: WorkerStats,
+}
+
+impl Peer {
+    fn target(&self) -> usize {
+        (2 * self.threads as usize).max(2)
+    }
+}
+
+/// The server's state for one frame.
+struct Server<'a, T: ServerTransport> {
+    transport: &'a mut T,
+    load: &'a Load,
+    sched: Scheduler,
+    peers: BTreeMap<PeerId, Peer>,
+    film: Film,
+    report: DistReport,
+    first_ready: Option<Instant>,
+    progress: &'a dyn Fn(u64),
+    /// Stats of peers that are gone, kept for the report.
+    departed: Vec<WorkerStats>,
+}
+
+/// Renders the frame described by `load` on whatever workers the transport brings, calling
+/// `progress` with the camera samples of each result.
+pub fn serve<T: ServerTransport>(
+    transport: &mut T,
+    load: &Load,
+    progress: &dyn Fn(u64),
+) -> Result<(Film, DistReport), ServeError> {
+    let start = Instant::now();
+    let cpu_start = host::thread_seconds();
+    let s = &load.settings;
+    let mut server = Server {
+        sched: Scheduler::new(s.width, s.height, 0..s.spp),
+        film: Film::new(s.width, s.height),
+        report: DistReport {
+            transport: transport.name().into(),
+            ranks: transport.ranks(),
+            ..DistReport::default()
+        },
+        transport,
+        load,
+        peers: BTreeMap::new(),
+        first_ready: None,
+        progress,
+        departed: Vec::new(),
+    };
+    let result = server.run();
+    // Everyone is told to stop, whatever the outcome.
+    let ids: Vec<PeerId> = server.peers.keys().copied().collect();
+    for id in ids {
+        let _ = server.transport.send(id, &Message::Quit);
+    }
+    result?;
+    let end = Instant::now();
+    let first = server.first_ready.unwrap_or(start);
+    let mut report = server.report;
+    report.seconds = (end - first).as_secs_f64();
+    report.wait_seconds = (first - start).as_secs_f64();
+    for (_, p) in std::mem::take(&mut server.peers) {
+        server.departed.push(finish_stats(p, end));
+    }
+    server.departed.sort_by(|a, b| a.name.cmp(&b.name));
+    report.threads = server.departed.iter().map(|w| w.threads as usize).sum();
+    report.workers = server.departed;
+    report.ranks = server.transport.ranks();
+    let traffic = server.transport.traffic();
+    report.bytes_sent = traffic.sent;
+    report.bytes_received = traffic.received;
+    report.server_cpu_seconds =
+        host::thread_seconds() - cpu_start + server.transport.helper_cpu_seconds();
+    Ok((server.film, report))
+}
+
+fn finish_stats(p: Peer, end: Instant) -> WorkerStats {
+    let mut st = p.stats;
+    st.name = p.name;
+    st.threads = p.threads;
+    if let Some(t) = p.ready_at {
+        let span = (end - t).as_secs_f64() * p.threads as f64;
+        st.idle_seconds = (span - st.busy_seconds).max(0.0);
+    }
+    st
+}
+
+impl<T: ServerTransport> Server<'_, T> {
+    fn in_flight(&self) -> usize {
+        self.peers.values().map(|p| p.in_flight.len()).sum()
+    }
+
+    fn run(&mut self) -> Result<(), ServeError> {
+        let mut waiting_said = false;
+        while !(self.sched.is_empty() && self.in_flight() == 0) {
+            if self.peers.is_empty() && !waiting_said && self.transport.open_membership() {
+                eprintln!("distray: waiting for workers");
+                waiting_said = true;
+            }
+            match self.transport.next_event()? {
+                ServerEvent::Joined { peer, name } => {
+                    waiting_said = false;
+                    self.peers.insert(
+                        peer,
+                        Peer {
+                            name,
+                            threads: 0,
+                            ready_at: None,
+                            in_flight: HashMap::new(),
+                            stats: WorkerStats::default(),
+                        },
+                    );
+                    if let Err(e) = self
+                        .transport
+                        .send(peer, &Message::Load(Box::new(self.load.clone())))
+                    {
+                        self.drop_peer(peer, &format!("cannot send Load: {e}"));
+                    }
+                }
+                ServerEvent::Left { peer, reason } => self.lost(peer, &reason),
+                ServerEvent::Message { peer, msg } => self.on_message(peer, msg),
+            }
+            if self.peers.is_empty() && !self.transport.open_membership() {
+                return Err(ServeError::NoWorkers(self.report.dropped_workers.clone()));
+            }
+        }
+        Ok(())
+    }
+
+    fn on_message(&mut self, peer: PeerId, msg: Message) {
+        let Some(p) = self.peers.get_mut(&peer) else {
+            return;
+        };
+        match msg {
+            Message::Loaded(l) if p.ready_at.is_none() => {
+                let now = Instant::now();
+                p.ready_at = Some(now);
+                p.threads = l.threads;
+                p.name = format!("{} ({})", l.host, p.name);
+                self.first_ready.get_or_insert(now);
+                self.fill(peer);
+            }
+            Message::Traced(t) => match p.in_flight.remove(&t.task) {
+                Some(task) if task.rect == t.rect && task.samples == t.samples => {
+                    self.accept(peer, &t);
+                    self.fill_all();
+                }
+                Some(task) => {
+                    p.in_flight.insert(task.id, task);
+                    let why = format!("result for task {} does not match the task", t.task);
+                    self.drop_peer(peer, &why);
+                }
+                None => {
+                    let why = format!("result for task {}, which it was not given", t.task);
+                    self.drop_peer(peer, &why);
+                }
+            },
+            Message::Failed { reason } => {
+                let _ = self.transport.send(peer, &Message::Quit);
+                self.drop_peer(peer, &reason);
+            }
+            other => {
+                let why = format!("unexpected {:?} message", other.kind());
+                self.drop_peer(peer, &why);
+            }
+        }
+    }
+
+    fn accept(&mut self, peer: PeerId, t: &Traced) {
+        self.film.add_traced(t.rect, &t.sum, &t.sum_sq);
+        let p = self.peers.get_mut(&peer).expect("the peer is known");
+        let samples = t.rect.pixel_count() * t.samples.len() as u64;
+        p.stats.tasks += 1;
+        p.stats.pixels += t.rect.pixel_count();
+        p.stats.rays += t.stats.rays;
+        p.stats.busy_seconds += t.stats.busy_seconds;
+        self.report.rays += t.stats.rays;
+        self.report.nan_samples += t.stats.nan_samples;
+        self.report.tasks += 1;
+        (self.progress)(samples);
+    }
+
+    fn total_threads(&self) -> u32 {
+        self.peers
+            .values()
+            .filter(|p| p.ready_at.is_some())
+            .map(|p| p.threads)
+            .sum()
+    }
+
+    /// Tops up one ready peer to its target of tasks in flight.
+    fn fill(&mut self, peer: PeerId) {
+        let threads = self.total_threads();
+        loop {
+            let Some(p) = self.peers.get_mut(&peer) else {
+                return;
+            };
+            if p.ready_at.is_none() || p.in_flight.len() >= p.target() {
+                return;
+            }
+            let Some(task) = self.sched.next(threads) else {
+                return;
+            };
+            let msg = Message::Trace(task.clone());
+            p.in_flight.insert(task.id, task);
+            if let Err(e) = self.transport.send(peer, &msg) {
+                self.drop_peer(peer, &format!("cannot send a task: {e}"));
+                return;
+            }
+        }
+    }
+
+    fn fill_all(&mut self) {
+        let ids: Vec<PeerId> = self.peers.keys().copied().collect();
+        for id in ids {
+            if self.sched.is_empty() {
+                return;
+            }
+            self.fill(id);
+        }
+    }
+
+    /// A peer that broke the protocol or failed: dropped, with its tasks back in the queue.
+    fn drop_peer(&mut self, peer: PeerId, why: &str) {
+        self.transport.drop_peer(peer);
+        self.lost(peer, why);
+    }
+
+    fn lost(&mut self, peer: PeerId, why: &str) {
+        let Some(mut p) = self.peers.remove(&peer) else {
+            return;
+        };
+        eprintln!("distray: worker {} dropped: {why}", p.name);
+        self.report
+            .dropped_workers
+            .push(format!("worker {}: {why}", p.name));
+        for (_, task) in p.in_flight.drain() {
+            self.report.requeued_tasks += 1;
+            self.sched.requeue(task);
+        }
+        self.departed.push(finish_stats(p, Instant::now()));
+        self.fill_all();
+    }
+}

@@ -1,0 +1,132 @@
+//! Little-endian field writer and bounds-checked reader for the protocol's binary encoding.
+//!
+//! The reader never allocates more than the bytes it holds: every length is checked against
+//! what remains before a buffer is reserved, so a hostile length costs nothing.
+use super::protocol::DecodeError;
+
+/// Appends little-endian fields to a byte buffer.
+#[derive(Default)]
+pub struct Writer {
+    pub bytes: Vec<u8>,
+}
+
+impl Writer {
+    pub fn with_capacity(n: usize) -> Self {
+        Writer {
+            bytes: Vec::with_capacity(n),
+        }
+    }
+    pub fn u8(&mut self, v: u8) {
+        self.bytes.push(v);
+    }
+    pub fn u16(&mut self, v: u16) {
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn u32(&mut self, v: u32) {
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn u64(&mut self, v: u64) {
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn f64(&mut self, v: f64) {
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn f32s(&mut self, v: &[[f32; 3]]) {
+        self.bytes.reserve(v.len() * 12);
+        for p in v {
+            for c in p {
+                self.bytes.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+    }
+    pub fn raw(&mut self, v: &[u8]) {
+        self.bytes.extend_from_slice(v);
+    }
+    /// A u32 length, then UTF-8 bytes.
+    pub fn str(&mut self, s: &str) {
+        self.u32(s.len() as u32);
+        self.raw(s.as_bytes());
+    }
+}
+
+/// Reads little-endian fields from a byte slice; every read is bounds-checked.
+pub struct Reader<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Reader<'a> {
+    pub fn new(bytes: &'a [u8]) -> Self {
+        Reader { bytes, pos: 0 }
+    }
+
+    pub fn remaining(&self) -> usize {
+        self.bytes.len() - self.pos
+    }
+
+    pub fn take(&mut self, n: usize, what: &'static str) -> Result<&'a [u8], DecodeError> {
+        if n > self.remaining() {
+            return Err(DecodeError::Truncated {
+                what,
+                need: n,
+                have: self.remaining(),
+            });
+        }
+        let s = &self.bytes[self.pos..self.pos + n];
+        self.pos += n;
+        Ok(s)
+    }
+
+    fn array<const N: usize>(&mut self, what: &'static str) -> Result<[u8; N], DecodeError> {
+        let s = self.take(N, what)?;
+        Ok(s.try_into().expect("take returned N bytes"))
+    }
+    pub fn u8(&mut self, what: &'static str) -> Result<u8, DecodeError> {
+        Ok(self.array::<1>(what)?[0])
+    }
+    pub fn u16(&mut self, what: &'static str) -> Result<u16, DecodeError> {
+        Ok(u16::from_le_bytes(self.array(what)?))
+    }
+    pub fn u32(&mut self, what: &'static str) -> Result<u32, DecodeError> {
+        Ok(u32::from_le_bytes(self.array(what)?))
+    }
+    pub fn u64(&mut self, what: &'static str) -> Result<u64, DecodeError> {
+        Ok(u64::from_le_bytes(self.array(what)?))
+    }
+    pub fn f64(&mut self, what: &'static str) -> Result<f64, DecodeError> {
+        Ok(f64::from_le_bytes(self.array(what)?))
+    }
+    pub fn digest(&mut self, what: &'static str) -> Result<[u8; 32], DecodeError> {
+        self.array(what)
+    }
+
+    /// `n` RGB triples; `n` is checked against the bytes left before anything is allocated.
+    pub fn f32s(&mut self, n: usize, what: &'static str) -> Result<Vec<[f32; 3]>, DecodeError> {
+        let bytes = self.take(
+            n.checked_mul(12).ok_or(DecodeError::Invalid(what.into()))?,
+            what,
+        )?;
+        Ok(bytes
+            .chunks_exact(12)
+            .map(|c| {
+                let f = |i: usize| f32::from_le_bytes(c[i..i + 4].try_into().expect("4 bytes"));
+                [f(0), f(4), f(8)]
+            })
+            .collect())
+    }
+
+    pub fn str(&mut self, what: &'static str) -> Result<String, DecodeError> {
+        let n = self.u32(what)? as usize;
+        let b = self.take(n, what)?;
+        String::from_utf8(b.to_vec())
+            .map_err(|_| DecodeError::Invalid(format!("{what}: not UTF-8")))
+    }
+
+    /// Fails unless every byte was read.
+    pub fn finish(&self) -> Result<(), DecodeError> {
+        if self.remaining() != 0 {
+            return Err(DecodeError::Trailing(self.remaining()));
+        }
+        Ok(())
+    }
+}

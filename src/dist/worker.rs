@@ -1,0 +1,240 @@
+//! The worker loop, written once for every transport.
+//!
+//! The main thread talks to the server; render threads pull tasks from a local queue and post
+//! their results to the main thread's inbox. The main thread blocks on that inbox (or, for
+//! MPI, on the transport's wait), so it costs nothing while the render threads work.
+use super::hash;
+use super::host;
+use super::protocol::{Load, Loaded, Message, Task, TaskStats, Traced};
+use super::transport::{TransportError, WorkerEvent, WorkerLink};
+use crate::integrator::Scratch;
+use crate::render::{Settings, render_tile};
+use crate::scene::{Camera, Scene, load_scene};
+use std::panic::AssertUnwindSafe;
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::mpsc::{Receiver, Sender};
+use std::time::Instant;
+
+/// Why a worker stopped before `Quit`.
+#[derive(Debug, thiserror::Error)]
+pub enum WorkerError {
+    /// The worker could not load the scene; the server was told why.
+    #[error("cannot render: {0}")]
+    Refused(String),
+    #[error("the server is gone: {0}")]
+    ServerGone(String),
+    #[error("protocol error: {0}")]
+    Protocol(String),
+    #[error("a render thread panicked: {0}")]
+    Panicked(String),
+    #[error("transport: {0}")]
+    Transport(#[from] TransportError),
+}
+
+/// A scene and camera ready to render, owned or lent.
+pub enum Scenery<'a> {
+    Lent(&'a Scene, &'a Camera),
+    Owned(Box<(Scene, Camera)>),
+}
+
+impl Scenery<'_> {
+    fn parts(&self) -> (&Scene, &Camera) {
+        match self {
+            Scenery::Lent(s, c) => (s, c),
+            Scenery::Owned(b) => (&b.0, &b.1),
+        }
+    }
+}
+
+/// Where a worker gets the scene that `Load` names.
+pub trait SceneSource {
+    fn load(&self, load: &Load) -> Result<Scenery<'_>, String>;
+}
+
+/// A scene already in memory (the in-process transport).
+pub struct Preloaded<'a> {
+    pub scene: &'a Scene,
+    pub camera: &'a Camera,
+}
+
+impl SceneSource for Preloaded<'_> {
+    fn load(&self, _: &Load) -> Result<Scenery<'_>, String> {
+        Ok(Scenery::Lent(self.scene, self.camera))
+    }
+}
+
+/// The worker's own copy of the files: each is checked against the server's hash first.
+pub struct FromDisk;
+
+impl SceneSource for FromDisk {
+    fn load(&self, load: &Load) -> Result<Scenery<'_>, String> {
+        hash::verify(&load.files)?;
+        let loaded = load_scene(Path::new(&load.scene), Some(Path::new(&load.camera)))
+            .map_err(|e| e.to_string())?;
+        let s = &load.settings;
+        let camera = Camera::new(&loaded.camera, s.width, s.height)
+            .map_err(|m| format!("{}: {m}", load.camera))?;
+        Ok(Scenery::Owned(Box::new((loaded.scene, camera))))
+    }
+}
+
+/// Serves one server until `Quit`: waits for `Load`, loads, answers `Loaded`, then renders
+/// every `Trace` on `threads` render threads. `inbox` is the main thread's event queue and
+/// `inbox_tx` its sender, cloned for the render threads.
+pub fn run_worker<L: WorkerLink>(
+    link: &mut L,
+    inbox_tx: &Sender<WorkerEvent>,
+    inbox: &Receiver<WorkerEvent>,
+    source: &dyn SceneSource,
+    threads: usize,
+) -> Result<(), WorkerError> {
+    let load = match link.next_event(inbox)? {
+        WorkerEvent::Server(Message::Load(l)) => l,
+        WorkerEvent::Server(Message::Quit) => return Ok(()),
+        other => return Err(unexpected(other)),
+    };
+    let scenery = match source.load(&load) {
+        Ok(s) => s,
+        Err(reason) => {
+            link.send(&Message::Failed {
+                reason: reason.clone(),
+            })?;
+            // The server answers with Quit; wait for it so it can tell the user first.
+            while let Ok(ev) = link.next_event(inbox) {
+                if matches!(
+                    ev,
+                    WorkerEvent::Server(Message::Quit) | WorkerEvent::ServerGone(_)
+                ) {
+                    break;
+                }
+            }
+            return Err(WorkerError::Refused(reason));
+        }
+    };
+    let (scene, camera) = scenery.parts();
+    let settings = load.settings;
+    let threads = threads.max(1);
+    let (jobs_tx, jobs_rx) = std::sync::mpsc::channel::<Task>();
+    let jobs_rx = Mutex::new(jobs_rx);
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            let tx = inbox_tx.clone();
+            let jobs = &jobs_rx;
+            s.spawn(move || render_thread(scene, camera, &settings, jobs, &tx));
+        }
+        // On return the queue is dropped, and render threads stop after their current task.
+        serve_tasks(link, inbox, jobs_tx, threads)
+    })
+}
+
+fn serve_tasks<L: WorkerLink>(
+    link: &mut L,
+    inbox: &Receiver<WorkerEvent>,
+    jobs: Sender<Task>,
+    threads: usize,
+) -> Result<(), WorkerError> {
+    link.send(&Message::Loaded(Loaded {
+        threads: threads as u32,
+        host: host::host_name(),
+    }))?;
+    loop {
+        match link.next_event(inbox)? {
+            WorkerEvent::Server(Message::Trace(t)) => jobs
+                .send(t)
+                .map_err(|_| WorkerError::Panicked("render threads are gone".into()))?,
+            WorkerEvent::Server(Message::Quit) => return Ok(()),
+            WorkerEvent::Done(t) => {
+                if let Err(e) = link.send(&Message::Traced(t)) {
+                    // The server may have finished and quit while this result was in flight.
+                    return if quit_pending(inbox) {
+                        Ok(())
+                    } else {
+                        Err(e.into())
+                    };
+                }
+            }
+            other => return Err(unexpected(other)),
+        }
+    }
+}
+
+/// Whether a `Quit` is waiting in the inbox.
+fn quit_pending(inbox: &Receiver<WorkerEvent>) -> bool {
+    inbox
+        .try_iter()
+        .any(|ev| matches!(ev, WorkerEvent::Server(Message::Quit)))
+}
+
+fn unexpected(ev: WorkerEvent) -> WorkerError {
+    match ev {
+        WorkerEvent::ServerGone(r) => WorkerError::ServerGone(r),
+        WorkerEvent::Panicked(m) => WorkerError::Panicked(m),
+        WorkerEvent::Server(m) => {
+            WorkerError::Protocol(format!("unexpected {:?} message", m.kind()))
+        }
+        WorkerEvent::Done(_) => WorkerError::Protocol("a result before any task".into()),
+    }
+}
+
+fn render_thread(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &Settings,
+    jobs: &Mutex<Receiver<Task>>,
+    inbox: &Sender<WorkerEvent>,
+) {
+    let mut scratch = Scratch::default();
+    loop {
+        let task = match jobs.lock() {
+            Ok(rx) => rx.recv(),
+            Err(_) => return,
+        };
+        let Ok(task) = task else { return };
+        let start = Instant::now();
+        let result = std::panic::catch_unwind(AssertUnwindSafe(|| {
+            render_tile(
+                scene,
+                camera,
+                settings,
+                task.rect,
+                task.samples.clone(),
+                &mut scratch,
+            )
+        }));
+        let ev = match result {
+            Ok(r) => {
+                let f32s = |f: fn(&crate::render::film::PixelSum) -> [f64; 3]| {
+                    r.pixels
+                        .iter()
+                        .map(|p| f(p).map(|v| v as f32))
+                        .collect::<Vec<_>>()
+                };
+                WorkerEvent::Done(Box::new(Traced {
+                    task: task.id,
+                    rect: task.rect,
+                    samples: task.samples,
+                    sum: f32s(|p| p.sum),
+                    sum_sq: f32s(|p| p.sum_sq),
+                    stats: TaskStats {
+                        rays: r.rays,
+                        busy_seconds: start.elapsed().as_secs_f64(),
+                        nan_samples: r.nan_samples,
+                    },
+                }))
+            }
+            Err(panic) => {
+                let msg = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown panic".into());
+                let _ = inbox.send(WorkerEvent::Panicked(msg));
+                return;
+            }
+        };
+        if inbox.send(ev).is_err() {
+            return;
+        }
+    }
+}
