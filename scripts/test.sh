@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Runs every test of distray: rustfmt check, clippy with -D warnings, then the unit and
-# integration tests in release mode. Installs what it needs when it is missing:
+# Runs every test of distray: rustfmt check, clippy with -D warnings (with and without the
+# `mpi` feature), then the unit and integration tests in release mode with `--features mpi`
+# (the MPI tests launch `timeout 300 mpirun --oversubscribe -np N`), and the tests of the
+# default build that differ from it (an mpirun launch of a build without MPI). Installs what it needs when it is missing:
 #   - the rustfmt and clippy components (rustup);
 #   - OpenMPI and libclang (apt-get), which the `mpi` cargo feature builds against.
 # Usage: scripts/test.sh            (from anywhere; it works in the repository root)
@@ -36,8 +38,12 @@ cargo fmt --all -- --check
 
 log "cargo clippy --all-targets -- -D warnings"
 cargo clippy --release --all-targets -- -D warnings
+cargo clippy --release --all-targets --features mpi -- -D warnings
 
-log "cargo test --release"
-cargo test --release
+log "cargo test --release --features mpi"
+cargo test --release --features mpi
+
+log "cargo test --release (default features: no MPI)"
+cargo test --release --test distributed
 
 log "all tests passed"

@@ -2,6 +2,7 @@
 //! the progress bar, and writing the image and statistics.
 use crate::dist::Load;
 use crate::dist::hash::{hash_files, wire_path};
+use crate::dist::report::{DistReport, TaskRecord};
 use crate::image::write_image;
 use crate::render::{Film, RenderStats, Settings};
 use crate::scene::desc::IntegratorKind;
@@ -38,6 +39,9 @@ pub struct JobArgs {
     /// Write the render's statistics as JSON.
     #[arg(long)]
     pub stats: Option<PathBuf>,
+    /// Write one CSV line per finished task (where, who, how long): the scaling model's input.
+    #[arg(long)]
+    pub task_log: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -140,7 +144,8 @@ impl Job {
     }
 
     /// Writes the image and the statistics, and prints the summary.
-    pub fn finish(&self, film: &Film, mut stats: RenderStats) -> Result<()> {
+    pub fn finish(&self, film: &Film, report: &DistReport) -> Result<()> {
+        let mut stats = RenderStats::new(&self.settings, report);
         stats.load_seconds = self.load_seconds;
         stats.bvh_build_seconds = self.loaded.scene.info.bvh_build_seconds;
         write_image(&self.args.output, &film.image(self.settings.spp))?;
@@ -148,6 +153,16 @@ impl Job {
             let json = serde_json::to_string_pretty(&stats)?;
             std::fs::write(path, json + "\n")
                 .with_context(|| format!("{}: cannot write the statistics", path.display()))?;
+        }
+        if let Some(path) = &self.args.task_log {
+            let mut csv = String::from(TaskRecord::CSV_HEADER);
+            csv.push('\n');
+            for t in &report.task_log {
+                csv += &t.csv();
+                csv.push('\n');
+            }
+            std::fs::write(path, csv)
+                .with_context(|| format!("{}: cannot write the task log", path.display()))?;
         }
         eprintln!("{}", stats.summary());
         Ok(())

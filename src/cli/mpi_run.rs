@@ -17,7 +17,6 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
     use crate::dist::mpi::Mpi;
     use crate::dist::transport::ServerTransport;
     use crate::dist::{FromDisk, Message, WorkerError, launch, run_worker, serve};
-    use crate::render::RenderStats;
 
     let mpi = Mpi::init().map_err(anyhow::Error::msg)?;
     if mpi.rank() == 0 {
@@ -38,7 +37,7 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
         bar.finish_and_clear();
         let (film, report) = result?;
         drop(server);
-        job.finish(&film, RenderStats::new(&job.settings, &report))
+        job.finish(&film, &report)
     } else {
         let threads = threads.unwrap_or_else(|| launch::default_threads(mpi.workers_here()));
         let mut link = mpi.link();

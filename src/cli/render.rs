@@ -1,7 +1,6 @@
 //! `distray render`: in-process, or as an MPI job when started by mpirun or srun.
 use super::job::{Job, JobArgs, threads_flag};
 use crate::dist::launch;
-use crate::render::RenderStats;
 use anyhow::Result;
 
 #[derive(clap::Args, Debug)]
@@ -22,13 +21,13 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let job = Job::prepare(&a.job)?;
     let threads = threads.unwrap_or_else(launch::all_cores);
     let bar = job.progress_bar();
-    let (film, stats): (_, RenderStats) = crate::dist::render_local(
+    let (film, report) = crate::dist::render_local_workers(
         &job.loaded.scene,
         &job.camera,
         &job.settings,
-        threads,
+        &[threads],
         &|n| bar.inc(n),
     )?;
     bar.finish_and_clear();
-    job.finish(&film, stats)
+    job.finish(&film, &report)
 }

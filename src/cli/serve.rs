@@ -3,7 +3,6 @@ use super::job::{Job, JobArgs};
 use crate::dist::protocol::DEFAULT_MAX_FRAME;
 use crate::dist::serve;
 use crate::dist::tcp::TcpServer;
-use crate::render::RenderStats;
 use anyhow::Result;
 
 #[derive(clap::Args, Debug)]
@@ -26,5 +25,5 @@ pub fn run(a: ServeArgs) -> Result<()> {
     let bar = job.progress_bar();
     let (film, report) = serve(&mut tcp, &load, &|n| bar.inc(n))?;
     bar.finish_and_clear();
-    job.finish(&film, RenderStats::new(&job.settings, &report))
+    job.finish(&film, &report)
 }

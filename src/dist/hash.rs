@@ -67,7 +67,7 @@ pub fn verify(files: &[FileHash]) -> Result<(), String> {
             .map_err(|e| format!("`{}`: cannot read this worker's copy: {e}", f.path))?;
         if here != f.sha256 {
             return Err(format!(
-                "`{}` differs from the server's copy (sha256 {}… here, {}… at the server)",
+                "`{}` differs from the server's copy (sha256 {}… on the worker, {}… on the server)",
                 f.path,
                 short_hex(&here),
                 short_hex(&f.sha256)

@@ -15,6 +15,44 @@ pub struct WorkerStats {
     pub idle_seconds: f64,
 }
 
+/// One finished task, as the server saw it: the input of the scaling model.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct TaskRecord {
+    pub id: u64,
+    pub worker: String,
+    pub x: u32,
+    pub y: u32,
+    pub w: u32,
+    pub h: u32,
+    pub samples: u32,
+    /// The worker's time rendering it.
+    pub busy_seconds: f64,
+    /// Seconds since the first worker was ready, when the result arrived.
+    pub done_at: f64,
+    /// The result's encoded size.
+    pub bytes: u64,
+}
+
+impl TaskRecord {
+    pub const CSV_HEADER: &'static str = "id,worker,x,y,w,h,samples,busy_seconds,done_at,bytes";
+
+    pub fn csv(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{:.9},{:.9},{}",
+            self.id,
+            self.worker.replace(',', ";"),
+            self.x,
+            self.y,
+            self.w,
+            self.h,
+            self.samples,
+            self.busy_seconds,
+            self.done_at,
+            self.bytes
+        )
+    }
+}
+
 /// The server's account of a render.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct DistReport {
@@ -39,4 +77,7 @@ pub struct DistReport {
     /// Workers dropped: they failed, left mid-render or broke the protocol.
     pub dropped_workers: Vec<String>,
     pub workers: Vec<WorkerStats>,
+    /// Every finished task (written by `--task-log`, not part of `--stats`).
+    #[serde(skip)]
+    pub task_log: Vec<TaskRecord>,
 }

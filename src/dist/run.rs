@@ -1,6 +1,7 @@
 //! In-process renders: the server loop on the calling thread, workers on threads.
 use super::local::{LocalServer, LocalWorker};
 use super::protocol::Load;
+use super::report::DistReport;
 use super::server::{ServeError, serve};
 use super::worker::{Preloaded, run_worker};
 use crate::render::{Film, RenderStats, Settings};
@@ -14,7 +15,8 @@ pub fn render_local(
     threads: usize,
     progress: &dyn Fn(u64),
 ) -> Result<(Film, RenderStats), ServeError> {
-    render_local_workers(scene, camera, settings, &[threads], progress)
+    let (film, report) = render_local_workers(scene, camera, settings, &[threads], progress)?;
+    Ok((film, RenderStats::new(settings, &report)))
 }
 
 /// Renders with one in-process worker per entry of `threads`, each with that many threads.
@@ -24,7 +26,7 @@ pub fn render_local_workers(
     settings: &Settings,
     threads: &[usize],
     progress: &dyn Fn(u64),
-) -> Result<(Film, RenderStats), ServeError> {
+) -> Result<(Film, DistReport), ServeError> {
     let mut server = LocalServer::new();
     let workers: Vec<(LocalWorker, usize)> =
         threads.iter().map(|&t| (server.add_worker(), t)).collect();
@@ -35,7 +37,7 @@ pub fn render_local_workers(
         files: Vec::new(),
     };
     let source = Preloaded { scene, camera };
-    let (film, report) = std::thread::scope(|s| {
+    std::thread::scope(|s| {
         for (w, t) in workers {
             let source = &source;
             s.spawn(move || {
@@ -50,6 +52,5 @@ pub fn render_local_workers(
             });
         }
         serve(&mut server, &load, progress)
-    })?;
-    Ok((film, RenderStats::new(settings, &report)))
+    })
 }

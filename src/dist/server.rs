@@ -7,7 +7,7 @@
 //! cost of the messages.
 use super::host;
 use super::protocol::{Load, Message, Task, Traced};
-use super::report::{DistReport, WorkerStats};
+use super::report::{DistReport, TaskRecord, WorkerStats};
 use super::schedule::Scheduler;
 use super::transport::{PeerId, ServerEvent, ServerTransport};
 use crate::render::Film;
@@ -214,6 +214,19 @@ impl<T: ServerTransport> Server<'_, T> {
         self.report.rays += t.stats.rays;
         self.report.nan_samples += t.stats.nan_samples;
         self.report.tasks += 1;
+        let done_at = self.first_ready.map_or(0.0, |t| t.elapsed().as_secs_f64());
+        self.report.task_log.push(TaskRecord {
+            id: t.task,
+            worker: p.name.clone(),
+            x: t.rect.x,
+            y: t.rect.y,
+            w: t.rect.w,
+            h: t.rect.h,
+            samples: t.samples.len() as u32,
+            busy_seconds: t.stats.busy_seconds,
+            done_at,
+            bytes: 3 + 56 + t.rect.pixel_count() * 24,
+        });
         (self.progress)(samples);
     }
 

@@ -185,6 +185,7 @@ fn render_thread(
     inbox: &Sender<WorkerEvent>,
 ) {
     let mut scratch = Scratch::default();
+    let panic_at = fault_panic_task();
     loop {
         let task = match jobs.lock() {
             Ok(rx) => rx.recv(),
@@ -193,6 +194,9 @@ fn render_thread(
         let Ok(task) = task else { return };
         let start = Instant::now();
         let result = std::panic::catch_unwind(AssertUnwindSafe(|| {
+            if panic_at == Some(task.id) {
+                panic!("DISTRAY_TEST_PANIC_TASK: task {} panics", task.id);
+            }
             render_tile(
                 scene,
                 camera,
@@ -237,4 +241,12 @@ fn render_thread(
             return;
         }
     }
+}
+
+/// A fault for tests: `DISTRAY_TEST_PANIC_TASK=N` makes the render thread that takes task N
+/// panic, to check that a panicking rank ends the whole job instead of hanging it.
+fn fault_panic_task() -> Option<u64> {
+    std::env::var("DISTRAY_TEST_PANIC_TASK")
+        .ok()
+        .and_then(|v| v.parse().ok())
 }

@@ -107,3 +107,106 @@ pub fn block_agreement(
     }
     (worst, z2 / n_blocks as f64)
 }
+
+/// `timeout SECS distray ...`, without the MPI and Slurm variables of any job this test runs
+/// in, so the child decides for itself whether it is an MPI rank.
+pub fn distray_cmd(timeout_secs: u32) -> std::process::Command {
+    let mut c = std::process::Command::new("timeout");
+    c.arg(timeout_secs.to_string())
+        .arg(env!("CARGO_BIN_EXE_distray"));
+    strip_launcher_env(&mut c);
+    c
+}
+
+/// Removes `OMPI_*`, `PMIX_*`, `PMI_*` and `SLURM_*` from a child's environment.
+pub fn strip_launcher_env(c: &mut std::process::Command) {
+    for (k, _) in std::env::vars_os() {
+        let k = k.to_string_lossy().into_owned();
+        if ["OMPI_", "PMIX_", "PMI_", "SLURM_"]
+            .iter()
+            .any(|p| k.starts_with(p))
+        {
+            c.env_remove(k);
+        }
+    }
+}
+
+/// A `distray serve` child on a free loopback port; its stderr is collected.
+pub struct Server {
+    pub child: std::process::Child,
+    pub addr: String,
+    stderr: std::sync::Arc<std::sync::Mutex<String>>,
+    reader: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Server {
+    /// Starts `distray serve SCENE --listen 127.0.0.1:0 ARGS` in `dir` and waits for its address.
+    pub fn start(dir: &Path, scene: &str, args: &[&str]) -> Server {
+        use std::io::BufRead;
+        let mut child = distray_cmd(300)
+            .current_dir(dir)
+            .args(["serve", scene, "--quiet", "--listen", "127.0.0.1:0"])
+            .args(args)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let stderr = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+        let (tx, rx) = std::sync::mpsc::channel();
+        let pipe = child.stderr.take().unwrap();
+        let log = stderr.clone();
+        let reader = std::thread::spawn(move || {
+            for line in std::io::BufReader::new(pipe).lines() {
+                let Ok(line) = line else { break };
+                if let Some(a) = line.strip_prefix("distray: listening on ") {
+                    let _ = tx.send(a.trim().to_string());
+                }
+                let mut l = log.lock().unwrap();
+                l.push_str(&line);
+                l.push('\n');
+            }
+        });
+        let addr = rx
+            .recv_timeout(std::time::Duration::from_secs(60))
+            .unwrap_or_else(|_| panic!("the server never listened: {}", stderr.lock().unwrap()));
+        Server {
+            child,
+            addr,
+            stderr,
+            reader: Some(reader),
+        }
+    }
+
+    /// Starts `distray work --connect ADDR ARGS` in `dir`.
+    pub fn worker(&self, dir: &Path, args: &[&str]) -> std::process::Child {
+        distray_cmd(300)
+            .current_dir(dir)
+            .args(["work", "--connect", &self.addr])
+            .args(args)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
+    /// What the server has printed so far.
+    pub fn log(&self) -> String {
+        self.stderr.lock().unwrap().clone()
+    }
+
+    /// Waits for the server to exit; returns whether it succeeded and all it printed.
+    pub fn wait(mut self) -> (bool, String) {
+        let st = self.child.wait().unwrap();
+        if let Some(r) = self.reader.take() {
+            r.join().unwrap();
+        }
+        (st.success(), self.log())
+    }
+}
+
+/// Waits for a child and returns whether it succeeded, and its stderr.
+pub fn finish(child: std::process::Child) -> (bool, String) {
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}

@@ -1,0 +1,392 @@
+//! Distributed rendering: the same bytes through every transport and rank count, workers that
+//! join late or whose files differ, and peers that send garbage.
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+/// A small render: 64x48 at 9 spp.
+const SMALL: [&str; 4] = ["--size", "64x48", "--spp", "9"];
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn render(out: &Path, extra: &[&str]) {
+    let st = distray_cmd(300)
+        .current_dir(ROOT)
+        .args(["render", "scenes/cornell.toml", "--quiet"])
+        .args(SMALL)
+        .arg("-o")
+        .arg(out)
+        .args(extra)
+        .status()
+        .unwrap();
+    assert!(st.success(), "render {extra:?}");
+}
+
+/// `distray serve` with `workers` TCP workers started together (a worker joining mid-render
+/// has its own test below: this render is too short to wait for one).
+fn render_tcp(out: &Path, extra: &[&str], workers: usize) -> String {
+    let mut args: Vec<&str> = SMALL.to_vec();
+    args.extend(extra);
+    let o = out.to_str().unwrap();
+    args.extend(["-o", o]);
+    let server = Server::start(Path::new(ROOT), "scenes/cornell.toml", &args);
+    let mut children = Vec::new();
+    for _ in 0..workers {
+        children.push(server.worker(Path::new(ROOT), &["--threads", "1"]));
+    }
+    let (ok, log) = server.wait();
+    assert!(ok, "serve failed: {log}");
+    for c in children {
+        let (ok, err) = finish(c);
+        assert!(ok, "a worker failed: {err}");
+    }
+    log
+}
+
+#[cfg(feature = "mpi")]
+fn mpirun(np: usize, args: &[&str], envs: &[(&str, &str)]) -> std::process::Output {
+    let mut c = std::process::Command::new("timeout");
+    strip_launcher_env(&mut c);
+    c.current_dir(ROOT)
+        .args(["300", "mpirun", "--oversubscribe", "-np", &np.to_string()])
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .arg(env!("CARGO_BIN_EXE_distray"))
+        .args(args);
+    for (k, v) in envs {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+#[cfg(feature = "mpi")]
+fn render_mpi(np: usize, out: &Path, extra: &[&str]) {
+    let mut args = vec!["render", "scenes/cornell.toml", "--quiet"];
+    args.extend(SMALL);
+    args.extend(extra);
+    args.extend(["-o", out.to_str().unwrap()]);
+    let o = mpirun(np, &args, &[]);
+    assert!(
+        o.status.success(),
+        "mpirun -np {np}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn every_transport_and_rank_count_gives_the_same_bytes() {
+    let d = temp_dir("transports");
+    for integrator in ["path", "whitted"] {
+        for ext in ["exr", "png"] {
+            let out = |tag: &str| d.join(format!("{integrator}-{tag}.{ext}"));
+            let flags = ["--integrator", integrator];
+            let reference: PathBuf = out("t1");
+            render(&reference, &[&flags[..], &["--threads", "1"]].concat());
+            let mut others = vec![];
+            let t2 = out("t2");
+            render(&t2, &[&flags[..], &["--threads", "2"]].concat());
+            others.push(("render --threads 2", t2));
+            for workers in 1..=3 {
+                let p = out(&format!("tcp{workers}"));
+                render_tcp(&p, &flags, workers);
+                others.push(("serve", p));
+            }
+            #[cfg(feature = "mpi")]
+            for np in [2, 3, 4] {
+                let p = out(&format!("mpi{np}"));
+                render_mpi(np, &p, &flags);
+                others.push(("mpirun", p));
+            }
+            let want = read(&reference);
+            for (how, p) in &others {
+                assert!(
+                    read(p) == want,
+                    "{integrator} {ext}: {how} ({}) differs from render --threads 1",
+                    p.display()
+                );
+            }
+        }
+    }
+    // A different seed changes the bytes, so the comparison above can fail.
+    let other = d.join("seed.exr");
+    render(&other, &["--seed", "7", "--integrator", "whitted"]);
+    assert_ne!(read(&other), read(&d.join("whitted-t1.exr")));
+}
+
+#[test]
+fn a_worker_joining_mid_render_takes_work() {
+    let d = temp_dir("late");
+    let out = d.join("late.exr");
+    let stats = d.join("late.json");
+    // About 2 s of work for one thread.
+    let args = [
+        "--size",
+        "160x120",
+        "--spp",
+        "128",
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ];
+    let server = Server::start(Path::new(ROOT), "scenes/cornell.toml", &args);
+    let first = server.worker(Path::new(ROOT), &["--threads", "1"]);
+    // Wait until the first worker is rendering, then join.
+    let t0 = std::time::Instant::now();
+    while !server.log().contains("waiting for workers") && t0.elapsed().as_secs() < 30 {
+        std::thread::yield_now();
+    }
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let second = server.worker(Path::new(ROOT), &["--threads", "1"]);
+    let (ok, log) = server.wait();
+    assert!(ok, "{log}");
+    assert!(finish(first).0 && finish(second).0);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let workers = json["workers"].as_array().unwrap();
+    assert_eq!(workers.len(), 2, "{json}");
+    for w in workers {
+        assert!(
+            w["tasks"].as_u64().unwrap() > 0,
+            "a worker did nothing: {json}"
+        );
+    }
+    assert_eq!(json["transport"], "tcp");
+    assert_eq!(json["ranks"], 3);
+    assert!(json["server_cpu_seconds"].as_f64().unwrap() > 0.0);
+    assert!(json["bytes_received"].as_u64().unwrap() >= 160 * 120 * 24);
+    // And the image is the local one.
+    let local = d.join("local.exr");
+    let st = distray_cmd(300)
+        .current_dir(ROOT)
+        .args([
+            "render",
+            "scenes/cornell.toml",
+            "--quiet",
+            "--size",
+            "160x120",
+            "--spp",
+            "128",
+            "-o",
+        ])
+        .arg(&local)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert!(read(&local) == read(&out), "the late-join render differs");
+}
+
+/// Copies the Cornell scene, camera and meshes under `dir`, keeping their relative layout.
+fn copy_cornell(dir: &Path) {
+    for sub in ["scenes/assets/cornell", "cameras"] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+    }
+    for f in ["scenes/cornell.toml", "cameras/cornell.toml"] {
+        std::fs::copy(Path::new(ROOT).join(f), dir.join(f)).unwrap();
+    }
+    for e in std::fs::read_dir(Path::new(ROOT).join("scenes/assets/cornell")).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(
+            e.path(),
+            dir.join("scenes/assets/cornell").join(e.file_name()),
+        )
+        .unwrap();
+    }
+}
+
+#[test]
+fn a_worker_whose_files_differ_is_refused_and_the_file_named() {
+    let server_dir = temp_dir("hash-server");
+    let bad_dir = temp_dir("hash-worker");
+    copy_cornell(&server_dir);
+    copy_cornell(&bad_dir);
+    // The worker's copy of one mesh differs by a comment.
+    let mesh = bad_dir.join("scenes/assets/cornell/large-box.obj");
+    let text = std::fs::read_to_string(&mesh).unwrap();
+    std::fs::write(&mesh, format!("{text}# edited\n")).unwrap();
+    let out = server_dir.join("out.exr");
+    let mut args = SMALL.to_vec();
+    args.extend(["-o", out.to_str().unwrap()]);
+    let server = Server::start(&server_dir, "scenes/cornell.toml", &args);
+    let (ok, err) = finish(server.worker(&bad_dir, &["--threads", "1"]));
+    assert!(!ok, "the worker with different files rendered");
+    assert!(
+        err.contains("scenes/assets/cornell/large-box.obj") && err.contains("differs"),
+        "the worker does not name the file: {err}"
+    );
+    // The server said which worker and which file, and is still waiting for a good one.
+    let t0 = std::time::Instant::now();
+    while !server.log().contains("dropped") && t0.elapsed().as_secs() < 30 {
+        std::thread::yield_now();
+    }
+    let log = server.log();
+    assert!(
+        log.contains("worker") && log.contains("large-box.obj") && log.contains("differs"),
+        "{log}"
+    );
+    let good = server.worker(&server_dir, &["--threads", "2"]);
+    let (ok, log) = server.wait();
+    assert!(ok, "{log}");
+    assert!(finish(good).0);
+    assert!(out.exists());
+}
+
+#[test]
+fn work_without_a_server_fails_with_a_clear_message() {
+    // A port nobody listens on: bind, note the port, close.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let out = distray_cmd(60)
+        .args(["work", "--connect", &format!("127.0.0.1:{port}")])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cannot connect to 127.0.0.1:"), "{err}");
+}
+
+#[test]
+fn peers_sending_garbage_are_dropped_and_the_render_goes_on() {
+    use std::io::Write;
+    let d = temp_dir("garbage");
+    let out = d.join("g.exr");
+    let mut args = SMALL.to_vec();
+    args.extend(["-o", out.to_str().unwrap()]);
+    let server = Server::start(Path::new(ROOT), "scenes/cornell.toml", &args);
+    // A frame of garbage, a 4 GiB length prefix, a truncated frame.
+    let mut a = std::net::TcpStream::connect(&server.addr).unwrap();
+    a.write_all(&[0, 0, 0, 5, 1, 2, 3, 4, 5]).unwrap();
+    let mut b = std::net::TcpStream::connect(&server.addr).unwrap();
+    b.write_all(&u32::MAX.to_be_bytes()).unwrap();
+    let mut c = std::net::TcpStream::connect(&server.addr).unwrap();
+    c.write_all(&[0, 0, 1, 0, 1, 0]).unwrap();
+    drop(c);
+    let t0 = std::time::Instant::now();
+    while server.log().matches("dropped").count() < 3 && t0.elapsed().as_secs() < 30 {
+        std::thread::yield_now();
+    }
+    let w = server.worker(Path::new(ROOT), &["--threads", "2"]);
+    let (ok, log) = server.wait();
+    assert!(ok, "{log}");
+    assert!(finish(w).0);
+    assert!(log.contains("protocol version"), "garbage not named: {log}");
+    assert!(
+        log.contains("exceeds the limit"),
+        "oversized prefix not named: {log}"
+    );
+    assert!(
+        log.contains("closed inside a frame"),
+        "truncation not named: {log}"
+    );
+    let reference = d.join("r.exr");
+    render(&reference, &[]);
+    assert!(read(&reference) == read(&out));
+}
+
+#[cfg(not(feature = "mpi"))]
+#[test]
+fn an_mpi_launch_of_a_build_without_mpi_says_how_to_fix_it() {
+    let out = distray_cmd(60)
+        .current_dir(ROOT)
+        .env("OMPI_COMM_WORLD_SIZE", "3")
+        .args(["render", "scenes/cornell.toml", "-o", "/dev/null.png"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--features mpi"), "{err}");
+}
+
+#[cfg(feature = "mpi")]
+#[test]
+fn a_panic_on_a_rank_aborts_the_whole_job() {
+    let d = temp_dir("panic");
+    let out = d.join("p.exr");
+    let t0 = std::time::Instant::now();
+    let o = mpirun(
+        3,
+        &[
+            "render",
+            "scenes/cornell.toml",
+            "--quiet",
+            "--size",
+            "64x48",
+            "--spp",
+            "9",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &[("DISTRAY_TEST_PANIC_TASK", "2")],
+    );
+    assert!(!o.status.success());
+    assert_ne!(o.status.code(), Some(124), "the job hung until the timeout");
+    assert!(t0.elapsed().as_secs() < 120);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("task 2 panics"), "{err}");
+    assert!(err.contains("aborting the MPI job"), "{err}");
+    assert!(!out.exists());
+}
+
+#[cfg(feature = "mpi")]
+#[test]
+fn mpi_stats_name_the_transport_ranks_and_workers() {
+    let d = temp_dir("mpistats");
+    let out = d.join("s.exr");
+    let stats = d.join("s.json");
+    let o = mpirun(
+        3,
+        &[
+            "render",
+            "scenes/cornell.toml",
+            "--quiet",
+            "--size",
+            "64x48",
+            "--spp",
+            "9",
+            "-o",
+            out.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["transport"], "mpi");
+    assert_eq!(json["ranks"], 3);
+    let workers = json["workers"].as_array().unwrap();
+    assert_eq!(workers.len(), 2);
+    // Two ranks share two cores: one render thread each by default.
+    assert!(workers.iter().all(|w| w["threads"] == 1), "{json}");
+    let pixels: u64 = workers.iter().map(|w| w["pixels"].as_u64().unwrap()).sum();
+    assert_eq!(pixels, 64 * 48);
+}
+
+#[test]
+fn in_process_workers_give_the_film_of_one() {
+    use distray::dist::{render_local, render_local_workers};
+    use distray::render::Settings;
+    use distray::scene::{Camera, load_scene};
+    let loaded = load_scene(&Path::new(ROOT).join("scenes/cornell.toml"), None).unwrap();
+    let mut s = Settings::from_scene(&loaded.defaults);
+    s.width = 48;
+    s.height = 40;
+    s.spp = 5;
+    let cam = Camera::new(&loaded.camera, s.width, s.height).unwrap();
+    let (one, _) = render_local(&loaded.scene, &cam, &s, 1, &|_| {}).unwrap();
+    let (three, report) =
+        render_local_workers(&loaded.scene, &cam, &s, &[1, 2, 1], &|_| {}).unwrap();
+    assert_eq!(one.pixels, three.pixels);
+    assert_eq!(report.workers.len(), 3);
+    assert_eq!(
+        report.workers.iter().map(|w| w.pixels).sum::<u64>(),
+        48 * 40
+    );
+}
