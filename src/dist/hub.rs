@@ -96,6 +96,16 @@ impl<S: PeerSender> Hub<S> {
         }
     }
 
+    /// Sends `Quit` to every peer whose arrival is still queued, without blocking.
+    pub fn quit_latecomers(&mut self) {
+        while let Ok(ev) = self.rx.try_recv() {
+            if let HubEvent::Joined { mut sender, .. } = ev {
+                let _ = sender.send(&Message::Quit);
+                sender.close();
+            }
+        }
+    }
+
     pub fn traffic(&self) -> Traffic {
         self.traffic
     }

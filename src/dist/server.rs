@@ -90,6 +90,7 @@ pub fn serve<T: ServerTransport>(
     for id in ids {
         let _ = server.transport.send(id, &Message::Quit);
     }
+    server.transport.finish();
     result?;
     let end = Instant::now();
     let first = server.first_ready.unwrap_or(start);

@@ -38,6 +38,7 @@ pub struct TcpServer {
     stop: Arc<AtomicBool>,
     helper_cpu_ns: Arc<AtomicU64>,
     joined: Arc<AtomicU64>,
+    acceptor: Option<std::thread::JoinHandle<()>>,
 }
 
 impl TcpServer {
@@ -53,19 +54,20 @@ impl TcpServer {
         let stop = Arc::new(AtomicBool::new(false));
         let helper_cpu_ns = Arc::new(AtomicU64::new(0));
         let joined = Arc::new(AtomicU64::new(0));
-        {
+        let acceptor = {
             let (stop, cpu, joined) = (stop.clone(), helper_cpu_ns.clone(), joined.clone());
             std::thread::Builder::new()
                 .name("distray-accept".into())
                 .spawn(move || accept_loop(listener, tx, max_frame, stop, cpu, joined))
-                .map_err(|e| format!("cannot start the accept thread: {e}"))?;
-        }
+                .map_err(|e| format!("cannot start the accept thread: {e}"))?
+        };
         Ok(TcpServer {
             hub,
             addr,
             stop,
             helper_cpu_ns,
             joined,
+            acceptor: Some(acceptor),
         })
     }
 
@@ -179,16 +181,31 @@ impl ServerTransport for TcpServer {
     fn traffic(&self) -> Traffic {
         self.hub.traffic()
     }
+    fn finish(&mut self) {
+        self.stop_accepting();
+        self.hub.quit_latecomers();
+    }
     fn helper_cpu_seconds(&self) -> f64 {
         self.helper_cpu_ns.load(Ordering::Relaxed) as f64 * 1e-9
     }
 }
 
+impl TcpServer {
+    /// Ends the accept thread: sets the flag and wakes it with a connection of our own.
+    fn stop_accepting(&mut self) {
+        if !self.stop.swap(true, Ordering::SeqCst) {
+            let woke = TcpStream::connect_timeout(&self.addr, Duration::from_secs(1)).is_ok();
+            // Once it has ended, every connection it accepted is in the hub's queue.
+            if let (true, Some(t)) = (woke, self.acceptor.take()) {
+                let _ = t.join();
+            }
+        }
+    }
+}
+
 impl Drop for TcpServer {
     fn drop(&mut self) {
-        // Wake the accept thread so it sees the flag and ends.
-        self.stop.store(true, Ordering::SeqCst);
-        let _ = TcpStream::connect_timeout(&self.addr, Duration::from_secs(1));
+        self.stop_accepting();
     }
 }
 

@@ -61,6 +61,9 @@ pub trait ServerTransport {
     /// Forgets a peer (closing its connection where there is one).
     fn drop_peer(&mut self, peer: PeerId);
     fn traffic(&self) -> Traffic;
+    /// Called once the render is over and every known peer was sent `Quit`: stop accepting,
+    /// and send `Quit` to peers that joined too late to be seen.
+    fn finish(&mut self) {}
     /// CPU time of the transport's own threads (TCP readers), beyond the server loop's thread.
     fn helper_cpu_seconds(&self) -> f64 {
         0.0

@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# Distributed against local speed, side by side in one run.
+#
+# For each scene (the Cornell box, every seed scene present in scenes/, and a tiny 1-spp
+# render) it renders the same image three ways and prints one table row:
+#   - local:  distray render --threads 2
+#   - mpi:    mpirun -np 3 (rank 0 serves, two 1-thread worker ranks)
+#   - tcp:    distray serve + two `distray work --threads 1`
+# Columns: render seconds of each (the `seconds` of --stats: first ready worker to last
+# result, loading excluded, median of --repeats runs), the ratio local/distributed (1.0 =
+# as fast as local), the server's CPU share of the render's wall time, and bytes on the wire
+# per pixel (both directions, at the server). Every distributed image is checked to be
+# byte-identical to the local one.
+#
+# Usage: scripts/scaling.sh [--repeats N] [--quick]
+#   --quick   small sizes, for a smoke test (seconds, not minutes)
+# Needs: cargo, OpenMPI (mpirun), python3. Run on an otherwise idle machine.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+repeats=3
+quick=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --repeats) repeats="$2"; shift 2 ;;
+    --quick) quick=1; shift ;;
+    *) echo "usage: $0 [--repeats N] [--quick]" >&2; exit 2 ;;
+  esac
+done
+
+cargo build --release --features mpi -q
+bin="$PWD/target/release/distray"
+work="$(mktemp -d)"
+trap 'rm -rf "$work"' EXIT
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+port=$((20000 + RANDOM % 20000))
+
+# name|scene|flags  (sizes chosen to render for about 10-30 s locally on 2 cores)
+cases=("cornell|scenes/cornell.toml|--size 512x512 --spp 128"
+       "cornell-whitted|scenes/cornell.toml|--size 512x512 --spp 256 --integrator whitted"
+       "tiny-1spp|scenes/cornell.toml|--size 512x512 --spp 1")
+if [ "$quick" = 1 ]; then
+  cases=("cornell|scenes/cornell.toml|--size 128x128 --spp 16"
+         "tiny-1spp|scenes/cornell.toml|--size 256x256 --spp 1")
+fi
+for s in scenes/*.toml; do
+  n="$(basename "$s" .toml)"
+  [ "$n" = cornell ] && continue
+  if [ "$quick" = 1 ]; then cases+=("$n|$s|--size 160x120 --spp 4"); else cases+=("$n|$s|"); fi
+done
+
+field() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"; }
+
+run_local() { # out stats flags...
+  local out="$1" stats="$2"; shift 2
+  "$bin" render "$scene" --quiet --threads 2 -o "$out" --stats "$stats" "$@"
+}
+run_mpi() {
+  local out="$1" stats="$2"; shift 2
+  timeout 900 mpirun --oversubscribe -np 3 "$bin" render "$scene" --quiet --threads 1 -o "$out" --stats "$stats" "$@"
+}
+run_tcp() {
+  local out="$1" stats="$2"; shift 2
+  port=$((port + 1))
+  timeout 900 "$bin" serve "$scene" --quiet --listen "127.0.0.1:$port" -o "$out" --stats "$stats" "$@" 2>/dev/null &
+  local server=$!
+  timeout 900 "$bin" work --connect "127.0.0.1:$port" --threads 1 --retry 10 &
+  local w1=$!
+  timeout 900 "$bin" work --connect "127.0.0.1:$port" --threads 1 --retry 10 &
+  local w2=$!
+  wait "$server" "$w1" "$w2"
+}
+
+median() { python3 -c "import sys,statistics; print(statistics.median(float(x) for x in sys.argv[1:]))" "$@"; }
+
+printf '| scene | flags | local s | mpi s | tcp s | local/mpi | local/tcp | server CPU mpi | server CPU tcp | bytes/px mpi | bytes/px tcp |\n'
+printf '|---|---|---|---|---|---|---|---|---|---|---|\n'
+for c in "${cases[@]}"; do
+  IFS='|' read -r name scene flags <<<"$c"
+  # shellcheck disable=SC2206
+  f=($flags)
+  declare -A secs=() cpu=() bpp=()
+  for mode in local mpi tcp; do
+    times=()
+    for r in $(seq "$repeats"); do
+      out="$work/$name-$mode-$r.exr"
+      st="$work/$name-$mode-$r.json"
+      "run_$mode" "$out" "$st" "${f[@]}" 2>/dev/null
+      times+=("$(field "$st" seconds)")
+      if [ "$mode" != local ]; then
+        cmp -s "$out" "$work/$name-local-1.exr" || { echo "$name: $mode image differs from local" >&2; exit 1; }
+      fi
+    done
+    secs[$mode]="$(median "${times[@]}")"
+    cpu[$mode]="$(field "$st" server_cpu_share)"
+    bpp[$mode]="$(python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print((d['bytes_sent']+d['bytes_received'])/(d['width']*d['height']))" "$st")"
+  done
+  python3 - "$name" "$flags" "${secs[local]}" "${secs[mpi]}" "${secs[tcp]}" "${cpu[mpi]}" "${cpu[tcp]}" "${bpp[mpi]}" "${bpp[tcp]}" <<'EOF'
+import sys
+n, fl, l, m, t, cm, ct, bm, bt = sys.argv[1:]
+l, m, t = float(l), float(m), float(t)
+print(f"| {n} | `{fl or 'scene defaults'}` | {l:.3f} | {m:.3f} | {t:.3f} | {l/m:.3f} | {l/t:.3f} | "
+      f"{100*float(cm):.2f}% | {100*float(ct):.2f}% | {float(bm):.1f} | {float(bt):.1f} |")
+EOF
+  unset secs cpu bpp
+done
