@@ -14,6 +14,7 @@
 //! probe at rank 0, to measure the difference.
 //!
 //! Every call here goes through rsmpi's safe API; this module contains no `unsafe`.
+use super::host;
 use super::protocol::{Kind, Message};
 use super::transport::{
     PeerId, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
@@ -112,6 +113,7 @@ impl Mpi {
             dropped: HashSet::new(),
             quit: HashSet::new(),
             spin: spin_wait(),
+            cpu_start: cpu_split(),
         }
     }
 
@@ -163,6 +165,12 @@ pub struct MpiServer<'a> {
     dropped: HashSet<PeerId>,
     quit: HashSet<PeerId>,
     spin: bool,
+    /// (process, main thread) CPU seconds when serving began.
+    cpu_start: (f64, f64),
+}
+
+fn cpu_split() -> (f64, f64) {
+    (host::process_seconds(), host::thread_seconds())
 }
 
 impl ServerTransport for MpiServer<'_> {
@@ -219,6 +227,12 @@ impl ServerTransport for MpiServer<'_> {
     }
     fn traffic(&self) -> Traffic {
         self.traffic
+    }
+    /// The rest of the process (the MPI library's own threads): rank 0 does nothing else, so
+    /// with the loop's thread this is the process's CPU time, as getrusage would count it.
+    fn helper_cpu_seconds(&self) -> f64 {
+        let (p, t) = cpu_split();
+        ((p - self.cpu_start.0) - (t - self.cpu_start.1)).max(0.0)
     }
 }
 

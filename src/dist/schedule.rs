@@ -4,6 +4,13 @@
 //! share of the work left: `remaining / (2 × render threads)`, clamped to a minimum that keeps
 //! the per-message cost small and a maximum that lets workers joining late find work. Tasks are
 //! therefore large at the start and shrink towards the end, so no worker finishes last by much.
+//!
+//! The bounds are in camera samples (4,096 to 65,536) until the first results arrive; then
+//! they are in seconds of a render thread's time, converted with the mean cost per sample
+//! measured so far: at least 5 ms and at most 250 ms, raised with the thread count so that the
+//! results arriving (threads / task time per second) stay under half of what one server can
+//! take (one result per 20 µs, measured at 8–17 µs). A thousand 8-thread workers thus get
+//! tasks of at least 0.32 s, and the server stays below half its capacity however many join.
 //! Tasks of a departed worker go back to the front of the queue under new ids (a late answer
 //! for the old id is recognised and ignored).
 //!
@@ -19,8 +26,18 @@ pub const BAND: u32 = 8;
 const STEP: u32 = 8;
 /// Camera samples a task carries at least (unless the frame is smaller) ...
 const MIN_SAMPLES: u64 = 1 << 12;
-/// ... and at most.
+/// ... and at most, before any cost is measured.
 const MAX_SAMPLES: u64 = 1 << 16;
+/// Never more pixels than this in one task: its result is a 24 MiB frame, well under the
+/// transports' 64 MiB default limit.
+pub const MAX_TASK_PIXELS: u64 = 1 << 20;
+/// Once costs are measured: the shortest task, in thread seconds ...
+const MIN_TASK_SECONDS: f64 = 0.005;
+/// ... and the longest (before the thread count raises both).
+const MAX_TASK_SECONDS: f64 = 0.25;
+/// The server's time for one result, with margin: the thread count times this, twice over,
+/// is the shortest task that keeps the server under half its capacity.
+const SERVER_SECONDS_PER_TASK: f64 = 20e-6;
 
 /// The queue of work for one frame.
 #[derive(Debug)]
@@ -34,6 +51,9 @@ pub struct Scheduler {
     requeued: VecDeque<(Rect, Range<u32>)>,
     remaining_pixels: u64,
     next_id: u64,
+    /// Measured thread seconds and camera samples of finished tasks.
+    busy_seconds: f64,
+    busy_samples: u64,
 }
 
 impl Scheduler {
@@ -48,6 +68,8 @@ impl Scheduler {
             requeued: VecDeque::new(),
             remaining_pixels: width as u64 * height as u64,
             next_id: 1,
+            busy_seconds: 0.0,
+            busy_samples: 0,
         }
     }
 
@@ -60,11 +82,31 @@ impl Scheduler {
         self.remaining_pixels == 0
     }
 
+    /// Records what a finished task cost, to size the next ones.
+    pub fn observe(&mut self, pixels: u64, samples: u32, busy_seconds: f64) {
+        if busy_seconds.is_finite() && busy_seconds > 0.0 {
+            self.busy_seconds += busy_seconds;
+            self.busy_samples += pixels * samples as u64;
+        }
+    }
+
+    /// The smallest and largest pixel counts of a fresh task with `threads` render threads.
+    pub fn bounds(&self, threads: u32) -> (u64, u64) {
+        let spp = self.samples.len().max(1) as u64;
+        if self.busy_samples == 0 {
+            let min = (MIN_SAMPLES / spp).max(64);
+            return (min, (MAX_SAMPLES / spp).max(min).min(MAX_TASK_PIXELS));
+        }
+        let per_pixel = self.busy_seconds / self.busy_samples as f64 * spp as f64;
+        let min_t = MIN_TASK_SECONDS.max(2.0 * threads as f64 * SERVER_SECONDS_PER_TASK);
+        let max_t = MAX_TASK_SECONDS.max(8.0 * min_t);
+        let px = |t: f64| ((t / per_pixel).min(MAX_TASK_PIXELS as f64) as u64).max(64);
+        (px(min_t), px(max_t))
+    }
+
     /// The pixel count the next fresh task aims for, with `threads` render threads at work.
     pub fn target_pixels(&self, threads: u32) -> u64 {
-        let spp = self.samples.len().max(1) as u64;
-        let min = (MIN_SAMPLES / spp).max(64);
-        let max = (MAX_SAMPLES / spp).max(min);
+        let (min, max) = self.bounds(threads);
         (self.remaining_pixels / (2 * threads.max(1) as u64)).clamp(min, max)
     }
 
@@ -180,6 +222,32 @@ mod tests {
             tasks
                 .iter()
                 .all(|t| t.rect.pixel_count() >= 8 * 8 || t.rect.x + t.rect.w == 1920)
+        );
+    }
+
+    #[test]
+    fn measured_costs_set_the_bounds_in_seconds() {
+        let mut s = Scheduler::new(3840, 2160, 0..64);
+        assert_eq!(s.bounds(8), (64, 1024));
+        // 1 µs per sample: 64 µs per pixel.
+        s.observe(100, 64, 100.0 * 64.0 * 1e-6);
+        let (min, max) = s.bounds(8);
+        assert_eq!((min, max), ((0.005 / 64e-6) as u64, (0.25 / 64e-6) as u64));
+        // 32768 threads: tasks of at least 2 × 32768 × 20 µs = 1.31 s.
+        let (min, max) = s.bounds(32768);
+        assert_eq!(min, (2.0 * 32768.0 * 20e-6 / 64e-6) as u64);
+        assert_eq!(max, (8.0 * 2.0 * 32768.0 * 20e-6 / 64e-6) as u64);
+        // Tasks of measured cost still cover the frame exactly once.
+        let tasks = drain(&mut s, 32768);
+        assert_exact_cover(3840, 2160, &tasks);
+        // A nearly free integrator still never makes a result frame over the limit.
+        let mut s = Scheduler::new(8192, 8192, 0..1);
+        s.observe(1 << 20, 1, 1e-9);
+        assert_eq!(s.bounds(2).1, MAX_TASK_PIXELS);
+        assert!(
+            drain(&mut s, 2)
+                .iter()
+                .all(|t| t.rect.pixel_count() <= MAX_TASK_PIXELS)
         );
     }
 

@@ -57,6 +57,8 @@ struct Server<'a, T: ServerTransport> {
     progress: &'a dyn Fn(u64),
     /// Stats of peers that are gone, kept for the report.
     departed: Vec<WorkerStats>,
+    /// Render threads over the ready peers.
+    threads: u32,
 }
 
 /// Renders the frame described by `load` on whatever workers the transport brings, calling
@@ -83,6 +85,7 @@ pub fn serve<T: ServerTransport>(
         first_ready: None,
         progress,
         departed: Vec::new(),
+        threads: 0,
     };
     let result = server.run();
     // Everyone is told to stop, whatever the outcome.
@@ -175,13 +178,14 @@ impl<T: ServerTransport> Server<'_, T> {
                 p.ready_at = Some(now);
                 p.threads = l.threads;
                 p.name = format!("{} ({})", l.host, p.name);
+                self.threads += l.threads;
                 self.first_ready.get_or_insert(now);
                 self.fill(peer);
             }
             Message::Traced(t) => match p.in_flight.remove(&t.task) {
                 Some(task) if task.rect == t.rect && task.samples == t.samples => {
                     self.accept(peer, &t);
-                    self.fill_all();
+                    self.fill(peer);
                 }
                 Some(task) => {
                     p.in_flight.insert(task.id, task);
@@ -208,6 +212,11 @@ impl<T: ServerTransport> Server<'_, T> {
         self.film.add_traced(t.rect, &t.sum, &t.sum_sq);
         let p = self.peers.get_mut(&peer).expect("the peer is known");
         let samples = t.rect.pixel_count() * t.samples.len() as u64;
+        self.sched.observe(
+            t.rect.pixel_count(),
+            t.samples.len() as u32,
+            t.stats.busy_seconds,
+        );
         p.stats.tasks += 1;
         p.stats.pixels += t.rect.pixel_count();
         p.stats.rays += t.stats.rays;
@@ -231,17 +240,9 @@ impl<T: ServerTransport> Server<'_, T> {
         (self.progress)(samples);
     }
 
-    fn total_threads(&self) -> u32 {
-        self.peers
-            .values()
-            .filter(|p| p.ready_at.is_some())
-            .map(|p| p.threads)
-            .sum()
-    }
-
     /// Tops up one ready peer to its target of tasks in flight.
     fn fill(&mut self, peer: PeerId) {
-        let threads = self.total_threads();
+        let threads = self.threads;
         loop {
             let Some(p) = self.peers.get_mut(&peer) else {
                 return;
@@ -261,6 +262,7 @@ impl<T: ServerTransport> Server<'_, T> {
         }
     }
 
+    /// Tops up every peer: after tasks came back to the queue.
     fn fill_all(&mut self) {
         let ids: Vec<PeerId> = self.peers.keys().copied().collect();
         for id in ids {
@@ -281,6 +283,9 @@ impl<T: ServerTransport> Server<'_, T> {
         let Some(mut p) = self.peers.remove(&peer) else {
             return;
         };
+        if p.ready_at.is_some() {
+            self.threads -= p.threads;
+        }
         eprintln!("distray: worker {} dropped: {why}", p.name);
         self.report
             .dropped_workers
