@@ -72,8 +72,8 @@ impl ServerTransport for LocalServer {
     fn name(&self) -> &'static str {
         "local"
     }
-    fn ranks(&self) -> usize {
-        1
+    fn ranks(&self) -> Option<usize> {
+        Some(1)
     }
     fn open_membership(&self) -> bool {
         false

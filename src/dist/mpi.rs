@@ -177,8 +177,8 @@ impl ServerTransport for MpiServer<'_> {
     fn name(&self) -> &'static str {
         "mpi"
     }
-    fn ranks(&self) -> usize {
-        self.world.size() as usize
+    fn ranks(&self) -> Option<usize> {
+        Some(self.world.size() as usize)
     }
     fn open_membership(&self) -> bool {
         false

@@ -76,7 +76,6 @@ pub fn serve<T: ServerTransport>(
         film: Film::new(s.width, s.height),
         report: DistReport {
             transport: transport.name().into(),
-            ranks: transport.ranks(),
             ..DistReport::default()
         },
         transport,
@@ -106,7 +105,8 @@ pub fn serve<T: ServerTransport>(
     server.departed.sort_by(|a, b| a.name.cmp(&b.name));
     report.threads = server.departed.iter().map(|w| w.threads as usize).sum();
     report.workers = server.departed;
-    report.ranks = server.transport.ranks();
+    let took_part = report.workers.iter().filter(|w| w.tasks > 0).count();
+    report.ranks = server.transport.ranks().unwrap_or(1 + took_part);
     let traffic = server.transport.traffic();
     report.bytes_sent = traffic.sent;
     report.bytes_received = traffic.received;

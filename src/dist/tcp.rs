@@ -37,7 +37,6 @@ pub struct TcpServer {
     addr: SocketAddr,
     stop: Arc<AtomicBool>,
     helper_cpu_ns: Arc<AtomicU64>,
-    joined: Arc<AtomicU64>,
     acceptor: Option<std::thread::JoinHandle<()>>,
 }
 
@@ -53,12 +52,11 @@ impl TcpServer {
         let (hub, tx) = Hub::new();
         let stop = Arc::new(AtomicBool::new(false));
         let helper_cpu_ns = Arc::new(AtomicU64::new(0));
-        let joined = Arc::new(AtomicU64::new(0));
         let acceptor = {
-            let (stop, cpu, joined) = (stop.clone(), helper_cpu_ns.clone(), joined.clone());
+            let (stop, cpu) = (stop.clone(), helper_cpu_ns.clone());
             std::thread::Builder::new()
                 .name("distray-accept".into())
-                .spawn(move || accept_loop(listener, tx, max_frame, stop, cpu, joined))
+                .spawn(move || accept_loop(listener, tx, max_frame, stop, cpu))
                 .map_err(|e| format!("cannot start the accept thread: {e}"))?
         };
         Ok(TcpServer {
@@ -66,7 +64,6 @@ impl TcpServer {
             addr,
             stop,
             helper_cpu_ns,
-            joined,
             acceptor: Some(acceptor),
         })
     }
@@ -82,7 +79,6 @@ fn accept_loop(
     max_frame: usize,
     stop: Arc<AtomicBool>,
     cpu: Arc<AtomicU64>,
-    joined: Arc<AtomicU64>,
 ) {
     let mut next: PeerId = 1;
     for conn in listener.incoming() {
@@ -108,7 +104,6 @@ fn accept_loop(
                 continue;
             }
         };
-        joined.fetch_add(1, Ordering::Relaxed);
         if tx
             .send(HubEvent::Joined {
                 peer,
@@ -163,8 +158,8 @@ impl ServerTransport for TcpServer {
     fn name(&self) -> &'static str {
         "tcp"
     }
-    fn ranks(&self) -> usize {
-        1 + self.joined.load(Ordering::Relaxed) as usize
+    fn ranks(&self) -> Option<usize> {
+        None
     }
     fn open_membership(&self) -> bool {
         true

@@ -49,8 +49,10 @@ pub struct Traffic {
 pub trait ServerTransport {
     /// `"local"`, `"tcp"` or `"mpi"`.
     fn name(&self) -> &'static str;
-    /// Processes taking part, server included.
-    fn ranks(&self) -> usize;
+    /// Processes in the job, server included, when the transport fixes them (MPI's world,
+    /// one process for in-process workers); `None` when workers come and go (TCP), and the
+    /// server counts those that took part.
+    fn ranks(&self) -> Option<usize>;
     /// Whether workers can still join: if so, a server left with no worker waits for one
     /// instead of failing.
     fn open_membership(&self) -> bool;
