@@ -56,7 +56,7 @@ tcp=()
 for r in $(seq "$repeats"); do
   port=$((port + 1))
   st="$work/tcp-$r.json"
-  timeout 600 "$bin" serve "${flags[@]}" --listen "127.0.0.1:$port" -o "$work/tcp.exr" --stats "$st" 2>/dev/null &
+  timeout 600 "$bin" serve "${flags[@]}" --listen "127.0.0.1:$port" --wait-workers 2 -o "$work/tcp.exr" --stats "$st" 2>/dev/null &
   s=$!
   timeout 600 "$bin" work --connect "127.0.0.1:$port" --threads 1 --retry 10 & a=$!
   timeout 600 "$bin" work --connect "127.0.0.1:$port" --threads 1 --retry 10 & b=$!

@@ -5,7 +5,7 @@
 # render) it renders the same image three ways and prints one table row:
 #   - local:  distray render --threads 2
 #   - mpi:    mpirun -np 3 (rank 0 serves, two 1-thread worker ranks)
-#   - tcp:    distray serve + two `distray work --threads 1`
+#   - tcp:    distray serve --wait-workers 2 + two `distray work --threads 1`
 # Columns: render seconds of each (the `seconds` of --stats: first ready worker to last
 # result, loading excluded, median of --repeats runs), the ratio local/distributed (1.0 =
 # as fast as local), the server's CPU share of the render's wall time, and bytes on the wire
@@ -62,7 +62,7 @@ run_mpi() {
 run_tcp() {
   local out="$1" stats="$2"; shift 2
   port=$((port + 1))
-  timeout 900 "$bin" serve "$scene" --quiet --listen "127.0.0.1:$port" -o "$out" --stats "$stats" "$@" 2>/dev/null &
+  timeout 900 "$bin" serve "$scene" --quiet --listen "127.0.0.1:$port" --wait-workers 2 -o "$out" --stats "$stats" "$@" 2>/dev/null &
   local server=$!
   timeout 900 "$bin" work --connect "127.0.0.1:$port" --threads 1 --retry 10 &
   local w1=$!

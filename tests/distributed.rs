@@ -25,11 +25,13 @@ fn render(out: &Path, extra: &[&str]) {
     assert!(st.success(), "render {extra:?}");
 }
 
-/// `distray serve` with `workers` TCP workers started together (a worker joining mid-render
-/// has its own test below: this render is too short to wait for one).
+/// `distray serve` with `workers` TCP workers, every one of which takes part (`--wait-workers`;
+/// a worker joining mid-render has its own test below: this render is too short for one).
 fn render_tcp(out: &Path, extra: &[&str], workers: usize) -> String {
     let mut args: Vec<&str> = SMALL.to_vec();
     args.extend(extra);
+    let n = workers.to_string();
+    args.extend(["--wait-workers", &n]);
     let o = out.to_str().unwrap();
     args.extend(["-o", o]);
     let server = Server::start(Path::new(ROOT), "scenes/cornell.toml", &args);

@@ -33,7 +33,7 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
             }
         };
         let bar = job.progress_bar();
-        let result = serve(&mut server, &load, &|n| bar.inc(n));
+        let result = serve(&mut server, &load, 1, &|n| bar.inc(n));
         bar.finish_and_clear();
         let (film, report) = result?;
         drop(server);

@@ -12,18 +12,25 @@ pub struct ServeArgs {
     /// Address to listen on, HOST:PORT (port 0 picks a free port, printed on stderr).
     #[arg(long, default_value = "127.0.0.1:7878")]
     pub listen: String,
+    /// Hand out no task before this many workers are ready (by default rendering starts with
+    /// the first; workers may join at any time either way).
+    #[arg(long, default_value_t = 1)]
+    pub wait_workers: usize,
     /// Largest frame accepted from a worker, in bytes.
     #[arg(long, default_value_t = DEFAULT_MAX_FRAME)]
     pub max_frame: usize,
 }
 
 pub fn run(a: ServeArgs) -> Result<()> {
+    if a.wait_workers == 0 {
+        anyhow::bail!("--wait-workers must be at least 1");
+    }
     let job = Job::prepare(&a.job)?;
     let load = job.load_message()?;
     let mut tcp = TcpServer::bind(&a.listen, a.max_frame).map_err(anyhow::Error::msg)?;
     eprintln!("distray: listening on {}", tcp.local_addr());
     let bar = job.progress_bar();
-    let (film, report) = serve(&mut tcp, &load, &|n| bar.inc(n))?;
+    let (film, report) = serve(&mut tcp, &load, a.wait_workers, &|n| bar.inc(n))?;
     bar.finish_and_clear();
     job.finish(&film, &report)
 }

@@ -51,6 +51,6 @@ pub fn render_local_workers(
                 }
             });
         }
-        serve(&mut server, &load, progress)
+        serve(&mut server, &load, 1, progress)
     })
 }

@@ -59,13 +59,18 @@ struct Server<'a, T: ServerTransport> {
     departed: Vec<WorkerStats>,
     /// Render threads over the ready peers.
     threads: u32,
+    /// Ready peers, and how many to wait for before the first task.
+    ready: usize,
+    start_with: usize,
 }
 
 /// Renders the frame described by `load` on whatever workers the transport brings, calling
-/// `progress` with the camera samples of each result.
+/// `progress` with the camera samples of each result. No task is handed out before
+/// `start_with` workers are ready (1: start with the first).
 pub fn serve<T: ServerTransport>(
     transport: &mut T,
     load: &Load,
+    start_with: usize,
     progress: &dyn Fn(u64),
 ) -> Result<(Film, DistReport), ServeError> {
     let start = Instant::now();
@@ -85,6 +90,8 @@ pub fn serve<T: ServerTransport>(
         progress,
         departed: Vec::new(),
         threads: 0,
+        ready: 0,
+        start_with: start_with.max(1),
     };
     let result = server.run();
     // Everyone is told to stop, whatever the outcome.
@@ -179,8 +186,13 @@ impl<T: ServerTransport> Server<'_, T> {
                 p.threads = l.threads;
                 p.name = format!("{} ({})", l.host, p.name);
                 self.threads += l.threads;
-                self.first_ready.get_or_insert(now);
-                self.fill(peer);
+                self.ready += 1;
+                if self.ready >= self.start_with && self.first_ready.is_none() {
+                    self.first_ready = Some(now);
+                    self.fill_all();
+                } else {
+                    self.fill(peer);
+                }
             }
             Message::Traced(t) => match p.in_flight.remove(&t.task) {
                 Some(task) if task.rect == t.rect && task.samples == t.samples => {
@@ -242,6 +254,9 @@ impl<T: ServerTransport> Server<'_, T> {
 
     /// Tops up one ready peer to its target of tasks in flight.
     fn fill(&mut self, peer: PeerId) {
+        if self.first_ready.is_none() {
+            return;
+        }
         let threads = self.threads;
         loop {
             let Some(p) = self.peers.get_mut(&peer) else {
@@ -285,6 +300,7 @@ impl<T: ServerTransport> Server<'_, T> {
         };
         if p.ready_at.is_some() {
             self.threads -= p.threads;
+            self.ready -= 1;
         }
         eprintln!("distray: worker {} dropped: {why}", p.name);
         self.report
