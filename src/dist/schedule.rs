@@ -11,6 +11,8 @@
 //! results arriving (threads / task time per second) stay under half of what one server can
 //! take (one result per 20 µs, measured at 8–17 µs). A thousand 8-thread workers thus get
 //! tasks of at least 0.32 s, and the server stays below half its capacity however many join.
+//! Because the first results come from one region of the frame, whose cost may be far from the
+//! mean, no new task is more than twice the size of the largest finished one.
 //! Tasks of a departed worker go back to the front of the queue under new ids (a late answer
 //! for the old id is recognised and ignored).
 //!
@@ -54,6 +56,8 @@ pub struct Scheduler {
     /// Measured thread seconds and camera samples of finished tasks.
     busy_seconds: f64,
     busy_samples: u64,
+    /// The largest finished task, in pixels: no new task is more than twice its size.
+    largest_done: u64,
 }
 
 impl Scheduler {
@@ -70,6 +74,7 @@ impl Scheduler {
             next_id: 1,
             busy_seconds: 0.0,
             busy_samples: 0,
+            largest_done: 0,
         }
     }
 
@@ -87,6 +92,7 @@ impl Scheduler {
         if busy_seconds.is_finite() && busy_seconds > 0.0 {
             self.busy_seconds += busy_seconds;
             self.busy_samples += pixels * samples as u64;
+            self.largest_done = self.largest_done.max(pixels);
         }
     }
 
@@ -100,7 +106,11 @@ impl Scheduler {
         let per_pixel = self.busy_seconds / self.busy_samples as f64 * spp as f64;
         let min_t = MIN_TASK_SECONDS.max(2.0 * threads as f64 * SERVER_SECONDS_PER_TASK);
         let max_t = MAX_TASK_SECONDS.max(8.0 * min_t);
-        let px = |t: f64| ((t / per_pixel).min(MAX_TASK_PIXELS as f64) as u64).max(64);
+        // The first results come from one corner of the frame and may be far cheaper than the
+        // rest: sizes grow at most twofold per generation of results, so a biased early
+        // estimate cannot make tasks many times too long.
+        let cap = (2 * self.largest_done).clamp(64, MAX_TASK_PIXELS) as f64;
+        let px = |t: f64| ((t / per_pixel).min(cap) as u64).max(64);
         (px(min_t), px(max_t))
     }
 
@@ -229,11 +239,16 @@ mod tests {
     fn measured_costs_set_the_bounds_in_seconds() {
         let mut s = Scheduler::new(3840, 2160, 0..64);
         assert_eq!(s.bounds(8), (64, 1024));
-        // 1 µs per sample: 64 µs per pixel.
+        // 1 µs per sample: 64 µs per pixel; results of 100 pixels cap new tasks at 200.
         s.observe(100, 64, 100.0 * 64.0 * 1e-6);
+        assert_eq!(s.bounds(8), (78, 200));
+        s.observe(10_000, 64, 10_000.0 * 64.0 * 1e-6);
         let (min, max) = s.bounds(8);
         assert_eq!((min, max), ((0.005 / 64e-6) as u64, (0.25 / 64e-6) as u64));
-        // 32768 threads: tasks of at least 2 × 32768 × 20 µs = 1.31 s.
+        // 32768 threads: tasks of at least 2 × 32768 × 20 µs = 1.31 s, once results that
+        // large have been seen.
+        assert_eq!(s.bounds(32768), (20_000, 20_000));
+        s.observe(100_000, 64, 100_000.0 * 64.0 * 1e-6);
         let (min, max) = s.bounds(32768);
         assert_eq!(min, (2.0 * 32768.0 * 20e-6 / 64e-6) as u64);
         assert_eq!(max, (8.0 * 2.0 * 32768.0 * 20e-6 / 64e-6) as u64);
