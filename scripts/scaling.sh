@@ -104,3 +104,17 @@ print(f"| {n} | `{fl or 'scene defaults'}` | {l:.3f} | {m:.3f} | {t:.3f} | {l/m:
 EOF
   unset secs cpu bpp
 done
+
+# Open MPI's own blocking probe spins: rank 0's CPU share with it, on the first case.
+IFS='|' read -r name scene flags <<<"${cases[0]}"
+# shellcheck disable=SC2206
+f=($flags)
+st="$work/spin.json"
+DISTRAY_MPI_WAIT=spin run_mpi "$work/spin.exr" "$st" "${f[@]}" 2>/dev/null
+cmp -s "$work/spin.exr" "$work/$name-local-1.exr" || { echo "spin-wait image differs" >&2; exit 1; }
+python3 - "$name" "$st" <<'EOF'
+import json, sys
+d = json.load(open(sys.argv[2]))
+print(f"\n{sys.argv[1]}, mpirun -np 3 with DISTRAY_MPI_WAIT=spin (MPI's blocking probe at rank 0): "
+      f"{d['seconds']:.3f} s, server CPU {100*d['server_cpu_share']:.1f}% of the render's wall time")
+EOF
