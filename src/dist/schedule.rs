@@ -1,9 +1,11 @@
 //! Guided scheduling: the queue of tasks that workers pull.
 //!
 //! The frame is cut lazily, in scanline order of 8-row bands, into rectangles whose size is a
-//! share of the work left: `remaining / (2 × render threads)`, clamped to a minimum that keeps
+//! share of the work left: `remaining / (4 × render threads)`, clamped to a minimum that keeps
 //! the per-message cost small and a maximum that lets workers joining late find work. Tasks are
 //! therefore large at the start and shrink towards the end, so no worker finishes last by much.
+//! The divisor is twice the server's two tasks in flight per thread: the first round of tasks
+//! hands out half the frame, not all of it, and what is left rebalances.
 //!
 //! The bounds are in camera samples (4,096 to 65,536) until the first results arrive; then
 //! they are in seconds of a render thread's time, converted with the mean cost per sample
@@ -22,6 +24,8 @@ use crate::render::Rect;
 use std::collections::VecDeque;
 use std::ops::Range;
 
+/// A fresh task aims at the pixels left over this many times the render threads.
+const SHARE: u64 = 4;
 /// Band height: tasks narrower than the frame are this many rows tall.
 pub const BAND: u32 = 8;
 /// Task widths are multiples of this (except at the frame's right edge).
@@ -117,7 +121,7 @@ impl Scheduler {
     /// The pixel count the next fresh task aims for, with `threads` render threads at work.
     pub fn target_pixels(&self, threads: u32) -> u64 {
         let (min, max) = self.bounds(threads);
-        (self.remaining_pixels / (2 * threads.max(1) as u64)).clamp(min, max)
+        (self.remaining_pixels / (SHARE * threads.max(1) as u64)).clamp(min, max)
     }
 
     /// The next task, or `None` when every pixel has been handed out.
