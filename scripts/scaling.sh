@@ -7,9 +7,10 @@
 #   - mpi:    mpirun -np 3 (rank 0 serves, two 1-thread worker ranks)
 #   - tcp:    distray serve --wait-workers 2 + two `distray work --threads 1`
 # Columns: render seconds of each (the `seconds` of --stats: first ready worker to last
-# result, loading excluded, median of --repeats runs), the ratio local/distributed (1.0 =
-# as fast as local), the server's CPU share of the render's wall time, and bytes on the wire
-# per pixel (both directions, at the server). Every distributed image is checked to be
+# result, loading excluded; median of --repeats runs, the modes interleaved), the ratio
+# local/distributed (1.0 = as fast as local), the workers' idle share of their thread time
+# (the schedule's own loss, free of the machine's speed), the server's CPU share of the
+# render's wall time, and bytes on the wire per pixel (both directions, at the server). Every distributed image is checked to be
 # byte-identical to the local one.
 #
 # Usage: scripts/scaling.sh [--repeats N] [--quick]
@@ -18,7 +19,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-repeats=3
+repeats=5
 quick=0
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -49,7 +50,6 @@ for s in scenes/*.toml; do
   if [ "$quick" = 1 ]; then cases+=("$n|$s|--size 160x120 --spp 4"); else cases+=("$n|$s|"); fi
 done
 
-field() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"; }
 
 run_local() { # out stats flags...
   local out="$1" stats="$2"; shift 2
@@ -71,38 +71,42 @@ run_tcp() {
   wait "$server" "$w1" "$w2"
 }
 
-median() { python3 -c "import sys,statistics; print(statistics.median(float(x) for x in sys.argv[1:]))" "$@"; }
 
-printf '| scene | flags | local s | mpi s | tcp s | local/mpi | local/tcp | server CPU mpi | server CPU tcp | bytes/px mpi | bytes/px tcp |\n'
-printf '|---|---|---|---|---|---|---|---|---|---|---|\n'
+printf '| scene | flags | local s | mpi s | tcp s | local/mpi | local/tcp | idle mpi | idle tcp | server CPU mpi | server CPU tcp | bytes/px mpi | bytes/px tcp |\n'
+printf '|---|---|---|---|---|---|---|---|---|---|---|---|---|\n'
 for c in "${cases[@]}"; do
   IFS='|' read -r name scene flags <<<"$c"
   # shellcheck disable=SC2206
   f=($flags)
-  declare -A secs=() cpu=() bpp=()
-  for mode in local mpi tcp; do
-    times=()
-    for r in $(seq "$repeats"); do
+  # Repeats interleave the three modes, so a drift in the machine's speed hits all alike.
+  for r in $(seq "$repeats"); do
+    for mode in local mpi tcp; do
       out="$work/$name-$mode-$r.exr"
-      st="$work/$name-$mode-$r.json"
-      "run_$mode" "$out" "$st" "${f[@]}" 2>/dev/null
-      times+=("$(field "$st" seconds)")
+      "run_$mode" "$out" "$work/$name-$mode-$r.json" "${f[@]}" 2>/dev/null
       if [ "$mode" != local ]; then
         cmp -s "$out" "$work/$name-local-1.exr" || { echo "$name: $mode image differs from local" >&2; exit 1; }
       fi
     done
-    secs[$mode]="$(median "${times[@]}")"
-    cpu[$mode]="$(field "$st" server_cpu_share)"
-    bpp[$mode]="$(python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print((d['bytes_sent']+d['bytes_received'])/(d['width']*d['height']))" "$st")"
   done
-  python3 - "$name" "$flags" "${secs[local]}" "${secs[mpi]}" "${secs[tcp]}" "${cpu[mpi]}" "${cpu[tcp]}" "${bpp[mpi]}" "${bpp[tcp]}" <<'EOF'
-import sys
-n, fl, l, m, t, cm, ct, bm, bt = sys.argv[1:]
-l, m, t = float(l), float(m), float(t)
-print(f"| {n} | `{fl or 'scene defaults'}` | {l:.3f} | {m:.3f} | {t:.3f} | {l/m:.3f} | {l/t:.3f} | "
-      f"{100*float(cm):.2f}% | {100*float(ct):.2f}% | {float(bm):.1f} | {float(bt):.1f} |")
+  python3 - "$name" "$flags" "$work" "$repeats" <<'EOF'
+import json, statistics, sys
+name, flags, work, repeats = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+runs = {m: [json.load(open(f"{work}/{name}-{m}-{r}.json")) for r in range(1, repeats + 1)]
+        for m in ("local", "mpi", "tcp")}
+sec = {m: statistics.median(d["seconds"] for d in rs) for m, rs in runs.items()}
+med = lambda m, f: statistics.median(f(d) for d in runs[m])
+# Thread time the workers spent waiting, as a share of all their thread time: the schedule's
+# own loss, free of the machine's speed.
+idle = lambda d: sum(w["idle_seconds"] for w in d["workers"]) / max(
+    1e-12, sum(w["idle_seconds"] + w["busy_seconds"] for w in d["workers"]))
+bpp = lambda d: (d["bytes_sent"] + d["bytes_received"]) / (d["width"] * d["height"])
+print(f"| {name} | `{flags or 'scene defaults'}` | {sec['local']:.3f} | {sec['mpi']:.3f} | "
+      f"{sec['tcp']:.3f} | {sec['local']/sec['mpi']:.3f} | {sec['local']/sec['tcp']:.3f} | "
+      f"{100*med('mpi', idle):.2f}% | {100*med('tcp', idle):.2f}% | "
+      f"{100*med('mpi', lambda d: d['server_cpu_share']):.2f}% | "
+      f"{100*med('tcp', lambda d: d['server_cpu_share']):.2f}% | "
+      f"{med('mpi', bpp):.1f} | {med('tcp', bpp):.1f} |")
 EOF
-  unset secs cpu bpp
 done
 
 # Open MPI's own blocking probe spins: rank 0's CPU share with it, on the first case.

@@ -107,7 +107,7 @@ pub fn serve<T: ServerTransport>(
     report.seconds = (end - first).as_secs_f64();
     report.wait_seconds = (first - start).as_secs_f64();
     for (_, p) in std::mem::take(&mut server.peers) {
-        server.departed.push(finish_stats(p, end));
+        server.departed.push(finish_stats(p, first, end));
     }
     server.departed.sort_by(|a, b| a.name.cmp(&b.name));
     report.threads = server.departed.iter().map(|w| w.threads as usize).sum();
@@ -122,12 +122,14 @@ pub fn serve<T: ServerTransport>(
     Ok((server.film, report))
 }
 
-fn finish_stats(p: Peer, end: Instant) -> WorkerStats {
+/// A peer's figures; its idle time counts from when it was ready or the render started
+/// (`--wait-workers`), whichever is later.
+fn finish_stats(p: Peer, start: Instant, end: Instant) -> WorkerStats {
     let mut st = p.stats;
     st.name = p.name;
     st.threads = p.threads;
     if let Some(t) = p.ready_at {
-        let span = (end - t).as_secs_f64() * p.threads as f64;
+        let span = end.saturating_duration_since(t.max(start)).as_secs_f64() * p.threads as f64;
         st.idle_seconds = (span - st.busy_seconds).max(0.0);
     }
     st
@@ -310,7 +312,9 @@ impl<T: ServerTransport> Server<'_, T> {
             self.report.requeued_tasks += 1;
             self.sched.requeue(task);
         }
-        self.departed.push(finish_stats(p, Instant::now()));
+        let now = Instant::now();
+        self.departed
+            .push(finish_stats(p, self.first_ready.unwrap_or(now), now));
         self.fill_all();
     }
 }
