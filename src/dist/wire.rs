@@ -11,11 +11,6 @@ pub struct Writer {
 }
 
 impl Writer {
-    pub fn with_capacity(n: usize) -> Self {
-        Writer {
-            bytes: Vec::with_capacity(n),
-        }
-    }
     pub fn u8(&mut self, v: u8) {
         self.bytes.push(v);
     }

@@ -1,6 +1,6 @@
 //! The film: per-pixel sums and sums of squares of the samples, in f64.
 use crate::image::RgbImage;
-use crate::render::tile::{Rect, TileResult};
+use crate::render::tile::Rect;
 
 /// Accumulated samples of one pixel.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -23,21 +23,6 @@ impl Film {
             width,
             height,
             pixels: vec![PixelSum::default(); width as usize * height as usize],
-        }
-    }
-
-    /// Adds a tile's sums to the film.
-    pub fn add(&mut self, tile: &TileResult) {
-        let r = tile.rect;
-        for y in 0..r.h {
-            for x in 0..r.w {
-                let src = &tile.pixels[(y * r.w + x) as usize];
-                let dst = &mut self.pixels[((r.y + y) * self.width + r.x + x) as usize];
-                for c in 0..3 {
-                    dst.sum[c] += src.sum[c];
-                    dst.sum_sq[c] += src.sum_sq[c];
-                }
-            }
         }
     }
 
