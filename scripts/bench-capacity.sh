@@ -25,13 +25,9 @@ while [ $# -gt 0 ]; do
   esac
 done
 
-cargo build --release --features mpi -q
-bin="$PWD/target/release/distray"
-work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-port=$((20000 + RANDOM % 20000))
-flags=(scenes/cornell.toml --quiet --integrator constant --size "$size" --spp "$spp")
+# shellcheck source=scripts/dist-bench-lib.sh
+. scripts/dist-bench-lib.sh
+flags=(--integrator constant --size "$size" --spp "$spp")
 
 report() { # transport stats...
   python3 - "$@" <<'EOF'
@@ -53,26 +49,16 @@ printf '| transport | M pixels/s | M samples/s | tasks | server CPU µs/task | s
 printf '|---|---|---|---|---|---|---|\n'
 
 tcp=()
-for r in $(seq "$repeats"); do
-  port=$((port + 1))
-  st="$work/tcp-$r.json"
-  timeout 600 "$bin" serve "${flags[@]}" --listen "127.0.0.1:$port" --wait-workers 2 -o "$work/tcp.exr" --stats "$st" 2>/dev/null &
-  s=$!
-  timeout 600 "$bin" work --connect "127.0.0.1:$port" --threads 1 --retry 10 & a=$!
-  timeout 600 "$bin" work --connect "127.0.0.1:$port" --threads 1 --retry 10 & b=$!
-  wait "$s" "$a" "$b"
-  tcp+=("$st")
-done
-report tcp "${tcp[@]}"
-
 mpi=()
 for r in $(seq "$repeats"); do
-  st="$work/mpi-$r.json"
-  timeout 600 mpirun --oversubscribe -np 3 "$bin" render "${flags[@]}" --threads 1 -o "$work/mpi.exr" --stats "$st" 2>/dev/null
-  mpi+=("$st")
+  dist_tcp "$work/tcp.exr" "$work/tcp-$r.json" scenes/cornell.toml "${flags[@]}"
+  tcp+=("$work/tcp-$r.json")
+  dist_mpi "$work/mpi.exr" "$work/mpi-$r.json" scenes/cornell.toml "${flags[@]}" 2>/dev/null
+  mpi+=("$work/mpi-$r.json")
 done
+report tcp "${tcp[@]}"
 report mpi "${mpi[@]}"
 
 local_st="$work/local.json"
-"$bin" render "${flags[@]}" --threads 2 -o "$work/local.exr" --stats "$local_st" 2>/dev/null
+"$bin" render scenes/cornell.toml --quiet "${flags[@]}" --threads 2 -o "$work/local.exr" --stats "$local_st" 2>/dev/null
 report "local (in-process)" "$local_st"

@@ -29,12 +29,8 @@ while [ $# -gt 0 ]; do
   esac
 done
 
-cargo build --release --features mpi -q
-bin="$PWD/target/release/distray"
-work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-port=$((20000 + RANDOM % 20000))
+# shellcheck source=scripts/dist-bench-lib.sh
+. scripts/dist-bench-lib.sh
 
 # name|scene|flags  (sizes chosen to render for about 10-30 s locally on 2 cores)
 cases=("cornell|scenes/cornell.toml|--size 512x512 --spp 128"
@@ -55,21 +51,8 @@ run_local() { # out stats flags...
   local out="$1" stats="$2"; shift 2
   "$bin" render "$scene" --quiet --threads 2 -o "$out" --stats "$stats" "$@"
 }
-run_mpi() {
-  local out="$1" stats="$2"; shift 2
-  timeout 900 mpirun --oversubscribe -np 3 "$bin" render "$scene" --quiet --threads 1 -o "$out" --stats "$stats" "$@"
-}
-run_tcp() {
-  local out="$1" stats="$2"; shift 2
-  port=$((port + 1))
-  timeout 900 "$bin" serve "$scene" --quiet --listen "127.0.0.1:$port" --wait-workers 2 -o "$out" --stats "$stats" "$@" 2>/dev/null &
-  local server=$!
-  timeout 900 "$bin" work --connect "127.0.0.1:$port" --threads 1 --retry 10 &
-  local w1=$!
-  timeout 900 "$bin" work --connect "127.0.0.1:$port" --threads 1 --retry 10 &
-  local w2=$!
-  wait "$server" "$w1" "$w2"
-}
+run_mpi() { local out="$1" stats="$2"; shift 2; dist_mpi "$out" "$stats" "$scene" "$@"; }
+run_tcp() { local out="$1" stats="$2"; shift 2; dist_tcp "$out" "$stats" "$scene" "$@"; }
 
 
 printf '| scene | flags | local s | mpi s | tcp s | local/mpi | local/tcp | idle mpi | idle tcp | server CPU mpi | server CPU tcp | bytes/px mpi | bytes/px tcp |\n'

@@ -56,7 +56,7 @@ fn diffuse_plane_under_a_point_light_matches_the_closed_form() {
                 distray::scene::desc::IntegratorKind::Whitted
             };
         });
-        assert_eq!(stats.nan_samples, 0);
+        assert_eq!(stats.dist.nan_samples, 0);
         let cam = Camera::new(&loaded.camera, s.width, s.height).unwrap();
         // The exact pixel value is the box-filtered radiance: average the closed form over a
         // fine grid in each pixel.

@@ -24,7 +24,7 @@ fn the_cornell_box_matches_mitsuba_within_noise() {
         .unwrap_or(32);
     let (_, s, film, stats) = render(scene, 2, |s| s.spp = spp);
     assert_eq!((s.width, s.height), (reference.width, reference.height));
-    assert_eq!(stats.nan_samples, 0);
+    assert_eq!(stats.dist.nan_samples, 0);
 
     let (worst, mean_z2) = block_agreement(
         s.width,

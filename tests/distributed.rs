@@ -64,13 +64,24 @@ fn mpirun(np: usize, args: &[&str], envs: &[(&str, &str)]) -> std::process::Outp
     c.output().unwrap()
 }
 
+/// `mpirun -np N distray render` of the small Cornell render to `out`, with `extra` flags.
 #[cfg(feature = "mpi")]
-fn render_mpi(np: usize, out: &Path, extra: &[&str]) {
+fn mpi_render(
+    np: usize,
+    out: &Path,
+    extra: &[&str],
+    envs: &[(&str, &str)],
+) -> std::process::Output {
     let mut args = vec!["render", "scenes/cornell.toml", "--quiet"];
     args.extend(SMALL);
     args.extend(extra);
     args.extend(["-o", out.to_str().unwrap()]);
-    let o = mpirun(np, &args, &[]);
+    mpirun(np, &args, envs)
+}
+
+#[cfg(feature = "mpi")]
+fn render_mpi(np: usize, out: &Path, extra: &[&str]) {
+    let o = mpi_render(np, out, extra, &[]);
     assert!(
         o.status.success(),
         "mpirun -np {np}: {}",
@@ -311,21 +322,7 @@ fn a_panic_on_a_rank_aborts_the_whole_job() {
     let d = temp_dir("panic");
     let out = d.join("p.exr");
     let t0 = std::time::Instant::now();
-    let o = mpirun(
-        3,
-        &[
-            "render",
-            "scenes/cornell.toml",
-            "--quiet",
-            "--size",
-            "64x48",
-            "--spp",
-            "9",
-            "-o",
-            out.to_str().unwrap(),
-        ],
-        &[("DISTRAY_TEST_PANIC_TASK", "2")],
-    );
+    let o = mpi_render(3, &out, &[], &[("DISTRAY_TEST_PANIC_TASK", "2")]);
     assert!(!o.status.success());
     assert_ne!(o.status.code(), Some(124), "the job hung until the timeout");
     assert!(t0.elapsed().as_secs() < 120);
@@ -341,23 +338,7 @@ fn mpi_stats_name_the_transport_ranks_and_workers() {
     let d = temp_dir("mpistats");
     let out = d.join("s.exr");
     let stats = d.join("s.json");
-    let o = mpirun(
-        3,
-        &[
-            "render",
-            "scenes/cornell.toml",
-            "--quiet",
-            "--size",
-            "64x48",
-            "--spp",
-            "9",
-            "-o",
-            out.to_str().unwrap(),
-            "--stats",
-            stats.to_str().unwrap(),
-        ],
-        &[],
-    );
+    let o = mpi_render(3, &out, &["--stats", stats.to_str().unwrap()], &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();

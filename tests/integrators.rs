@@ -22,7 +22,7 @@ fn whitted_and_path_agree_on_direct_light() {
         s.max_depth = 2;
         s.integrator = IntegratorKind::Path;
     });
-    assert_eq!(ws.nan_samples + ps.nan_samples, 0);
+    assert_eq!(ws.dist.nan_samples + ps.dist.nan_samples, 0);
     let (worst, mean_z2) = block_agreement(
         64,
         64,
@@ -91,7 +91,7 @@ fn a_lossless_glass_sphere_in_a_furnace_is_invisible() {
     // is the environment's 0.5, up to paths cut at max_depth (trapped by total internal
     // reflection: rare, and only ever darkening).
     let (_, s, film, stats) = render(&path, 2, |_| {});
-    assert_eq!(stats.nan_samples, 0);
+    assert_eq!(stats.dist.nan_samples, 0);
     let (mut sum, mut var) = (0.0, 0.0);
     for i in 0..film.pixels.len() {
         let (m, v) = mean_and_var(&film, s.spp, i, 0);

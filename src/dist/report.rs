@@ -59,7 +59,8 @@ pub struct DistReport {
     pub transport: String,
     /// Processes taking part, server included.
     pub ranks: usize,
-    /// From the first ready worker to the last result.
+    /// Render time: from the first ready worker (or the `--wait-workers`-th) to the last
+    /// result, loading excluded.
     pub seconds: f64,
     /// From the start of serving to the first ready worker (workers loading the scene).
     pub wait_seconds: f64,
