@@ -279,7 +279,9 @@ fn peers_sending_garbage_are_dropped_and_the_render_goes_on() {
     b.write_all(&u32::MAX.to_be_bytes()).unwrap();
     let mut c = std::net::TcpStream::connect(&server.addr).unwrap();
     c.write_all(&[0, 0, 1, 0, 1, 0]).unwrap();
-    drop(c);
+    // End the stream mid-frame but keep the socket, so the server's Load to it still lands
+    // and the truncation is what the server sees.
+    c.shutdown(std::net::Shutdown::Write).unwrap();
     let t0 = std::time::Instant::now();
     while server.log().matches("dropped").count() < 3 && t0.elapsed().as_secs() < 30 {
         std::thread::yield_now();
