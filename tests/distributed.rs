@@ -212,14 +212,7 @@ fn copy_cornell(dir: &Path) {
 
 #[test]
 fn a_worker_whose_files_differ_is_refused_and_the_file_named() {
-    let server_dir = temp_dir("hash-server");
-    let bad_dir = temp_dir("hash-worker");
-    copy_cornell(&server_dir);
-    copy_cornell(&bad_dir);
-    // The worker's copy of one mesh differs by a comment.
-    let mesh = bad_dir.join("scenes/assets/cornell/large-box.obj");
-    let text = std::fs::read_to_string(&mesh).unwrap();
-    std::fs::write(&mesh, format!("{text}# edited\n")).unwrap();
+    let (server_dir, bad_dir) = cornell_copies("hash");
     let out = server_dir.join("out.exr");
     let mut args = SMALL.to_vec();
     args.extend(["-o", out.to_str().unwrap()]);
@@ -332,6 +325,69 @@ fn a_panic_on_a_rank_aborts_the_whole_job() {
     assert!(err.contains("task 2 panics"), "{err}");
     assert!(err.contains("aborting the MPI job"), "{err}");
     assert!(!out.exists());
+}
+
+/// Copies the Cornell scene into two folders, the second with one mesh changed by a comment.
+fn cornell_copies(tag: &str) -> (PathBuf, PathBuf) {
+    let good = temp_dir(&format!("{tag}-good"));
+    let bad = temp_dir(&format!("{tag}-bad"));
+    copy_cornell(&good);
+    copy_cornell(&bad);
+    let mesh = bad.join("scenes/assets/cornell/large-box.obj");
+    let text = std::fs::read_to_string(&mesh).unwrap();
+    std::fs::write(&mesh, format!("{text}# edited\n")).unwrap();
+    (good, bad)
+}
+
+#[cfg(feature = "mpi")]
+#[test]
+fn an_mpi_rank_whose_files_differ_is_refused_and_the_render_goes_on() {
+    let (good, bad) = cornell_copies("mpihash");
+    let out = good.join("o.exr");
+    let stats = good.join("o.json");
+    let mut args = vec!["render", "scenes/cornell.toml", "--quiet"];
+    args.extend(SMALL);
+    args.extend([
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    // Two app contexts: ranks 0 and 1 in the good copy, rank 2 in the bad one.
+    let mut c = std::process::Command::new("timeout");
+    strip_launcher_env(&mut c);
+    c.args(["300", "mpirun", "--oversubscribe", "-np", "2", "-wdir"])
+        .arg(&good)
+        .arg(env!("CARGO_BIN_EXE_distray"))
+        .args(&args)
+        .args([":", "-np", "1", "-wdir"])
+        .arg(&bad)
+        .arg(env!("CARGO_BIN_EXE_distray"))
+        .args(&args)
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+    let o = c.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("worker rank 2 dropped")
+            && err.contains("scenes/assets/cornell/large-box.obj")
+            && err.contains("differs"),
+        "the server does not name the rank and the file: {err}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(
+        json["dropped_workers"].as_array().unwrap().len(),
+        1,
+        "{json}"
+    );
+    let reference = good.join("r.exr");
+    render(&reference, &[]);
+    assert!(
+        read(&reference) == read(&out),
+        "the render without rank 2 differs"
+    );
 }
 
 #[cfg(feature = "mpi")]

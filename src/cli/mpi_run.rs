@@ -44,9 +44,11 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
         let (tx, rx) = std::sync::mpsc::channel();
         match run_worker(&mut link, &tx, &rx, &FromDisk, threads) {
             Ok(()) => Ok(()),
-            // The server has reported it; end this rank cleanly with a failure status.
+            // Rank 0 has reported it and renders on without this rank. Exit 0: a non-zero
+            // status would make mpirun kill the whole job, rank 0's render with it.
             Err(WorkerError::Refused(reason)) => {
-                Err(anyhow::anyhow!("rank {}: {reason}", mpi.rank()))
+                eprintln!("distray: rank {} takes no part: {reason}", mpi.rank());
+                Ok(())
             }
             Err(e) => {
                 eprintln!("distray: rank {}: {e}; aborting the MPI job", mpi.rank());
