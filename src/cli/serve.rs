@@ -29,6 +29,13 @@ pub fn run(a: ServeArgs) -> Result<()> {
     let load = job.load_message()?;
     let mut tcp = TcpServer::bind(&a.listen, a.max_frame).map_err(anyhow::Error::msg)?;
     eprintln!("distray: listening on {}", tcp.local_addr());
+    if !tcp.local_addr().ip().is_loopback() {
+        eprintln!(
+            "distray: warning: {} is reachable from other machines and workers are not \
+             authenticated; serve only on a trusted network",
+            tcp.local_addr()
+        );
+    }
     let bar = job.progress_bar();
     let (film, report) = serve(&mut tcp, &load, a.wait_workers, &|n| bar.inc(n))?;
     bar.finish_and_clear();
