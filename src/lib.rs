@@ -7,6 +7,7 @@
 //! - [`geometry`] holds shapes, the watertight triangle test and the two-level BVH;
 //! - [`mesh`] holds OBJ and PLY loaders;
 //! - [`material`] holds BSDFs;
+//! - [`texture`] holds image, checker and noise textures;
 //! - [`light`] holds point, area and environment lights;
 //! - [`integrator`] holds the Whitted and path integrators, which know nothing of distribution;
 //! - [`render`] holds the film, the tile kernel and statistics;
@@ -27,3 +28,4 @@ pub mod math;
 pub mod mesh;
 pub mod render;
 pub mod scene;
+pub mod texture;

@@ -26,6 +26,14 @@ pub fn run(scene: &Path, camera: Option<&Path>, json: bool) -> Result<()> {
     );
     println!("materials:  {}", i.materials.join(", "));
     println!(
+        "textures:   {}",
+        if i.textures.is_empty() {
+            "none".to_string()
+        } else {
+            i.textures.join(", ")
+        }
+    );
+    println!(
         "lights:     {} point, {} area{}",
         i.point_lights,
         i.area_lights,

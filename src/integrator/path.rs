@@ -58,7 +58,7 @@ pub fn radiance(
         if depth >= max_depth {
             break;
         }
-        let mat = scene.material(hit.object);
+        let mat = scene.material_at(&hit);
         let frame = Frame::from_normal(hit.ns);
         let wo = frame.to_local(wo_world);
         if !scene.scatters_from(hit.object, wo.z) {

@@ -55,7 +55,7 @@ pub fn radiance(
         if let Some((_, le)) = emitted(scene, &hit, wo_world) {
             l += b.weight * le;
         }
-        let mat = scene.material(hit.object);
+        let mat = scene.material_at(&hit);
         let frame = Frame::from_normal(hit.ns);
         let wo = frame.to_local(wo_world);
         if !scene.scatters_from(hit.object, wo.z) {
@@ -100,7 +100,7 @@ fn direct_light(
     rng: &mut SampleRng,
     counters: &mut Counters,
 ) -> Rgb {
-    let mat = scene.material(hit.object);
+    let mat = scene.material_at(hit);
     let mut sum = Rgb::ZERO;
     for light in &scene.lights {
         let n = light.whitted_samples();

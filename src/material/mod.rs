@@ -55,6 +55,25 @@ pub enum Material {
     Dielectric(Dielectric),
 }
 
+impl Material {
+    /// The same material with its colour (albedo, reflectance or tint) replaced: how a
+    /// texture's value reaches the BSDF.
+    pub fn with_color(&self, c: Rgb) -> Material {
+        match self {
+            Material::Diffuse(_) => Material::Diffuse(Diffuse { albedo: c }),
+            Material::Mirror(_) => Material::Mirror(Mirror { reflectance: c }),
+            Material::Metal(m) => Material::Metal(Metal {
+                reflectance: c,
+                roughness: m.roughness,
+            }),
+            Material::Dielectric(d) => Material::Dielectric(Dielectric {
+                ior: d.ior,
+                tint: c,
+            }),
+        }
+    }
+}
+
 /// One sampled scattering direction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BsdfSample {

@@ -5,11 +5,13 @@ use super::error::SceneError;
 use super::materials::build_material;
 use super::parse::{Parsed, parse_camera, parse_scene};
 use super::render_scene::{Object, Scene, SceneInfo};
+use super::textures::TextureBuilder;
 use super::transform::{compose, is_similarity};
 use crate::geometry::{Accel, Instance, Mesh, Plane, Quad, Shape, Sphere, accel::TopPrim};
 use crate::light::{AreaLight, Distribution1D, EmitterShape, Light, PointLight};
 use crate::math::Rgb;
 use crate::mesh::{MeshData, load_mesh};
+use crate::texture::Texture;
 use glam::{Affine3A, Vec3, Vec3A};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -66,6 +68,7 @@ struct MeshSlot {
 struct Builder<'a> {
     parsed: &'a Parsed<SceneDesc>,
     assets: Vec<PathBuf>,
+    textures: TextureBuilder,
 }
 
 fn rgb(a: [f32; 3]) -> Rgb {
@@ -77,6 +80,7 @@ impl<'a> Builder<'a> {
         Builder {
             parsed,
             assets: Vec::new(),
+            textures: TextureBuilder::default(),
         }
     }
 
@@ -92,6 +96,41 @@ impl<'a> Builder<'a> {
         }
     }
 
+    /// The index of texture `name` (named by material `user`), building it on first use.
+    fn texture<T>(
+        &mut self,
+        name: &str,
+        user: &Spanned<T>,
+        ids: &mut BTreeMap<String, u32>,
+        textures: &mut Vec<Texture>,
+        info: &mut SceneInfo,
+    ) -> Result<u32, SceneError> {
+        if let Some(&i) = ids.get(name) {
+            return Ok(i);
+        }
+        let desc = &self.parsed.desc;
+        let t = desc.textures.get(name).ok_or_else(|| {
+            let known: Vec<&str> = desc.textures.keys().map(|k| k.as_str()).collect();
+            self.err(
+                user,
+                format!(
+                    "unknown texture `{name}` (the scene defines: {})",
+                    if known.is_empty() {
+                        "none".to_string()
+                    } else {
+                        known.join(", ")
+                    }
+                ),
+            )
+        })?;
+        let seed = desc.render.seed.unwrap_or(0);
+        let built = self.textures.build(self.parsed, name, t, seed)?;
+        info.textures.push(format!("{name} ({})", built.kind()));
+        textures.push(built);
+        ids.insert(name.to_string(), textures.len() as u32 - 1);
+        Ok(textures.len() as u32 - 1)
+    }
+
     fn err<T>(&self, spanned: &Spanned<T>, msg: impl Into<String>) -> SceneError {
         self.parsed.error_at(spanned.span(), msg)
     }
@@ -104,6 +143,9 @@ impl<'a> Builder<'a> {
         let mut material_ids: BTreeMap<&str, u32> = BTreeMap::new();
         let mut materials = Vec::new();
         let mut two_sided_materials = Vec::new();
+        let mut material_textures = Vec::new();
+        let mut texture_ids: BTreeMap<String, u32> = BTreeMap::new();
+        let mut textures = Vec::new();
         for o in &desc.objects {
             let name = o.get_ref().material.as_str();
             if material_ids.contains_key(name) {
@@ -119,12 +161,19 @@ impl<'a> Builder<'a> {
                     ),
                 )
             })?;
-            let (bsdf, two_sided) = build_material(self.parsed, name, m)?;
-            materials.push(bsdf);
-            two_sided_materials.push(two_sided);
+            let built = build_material(self.parsed, name, m)?;
+            materials.push(built.bsdf);
+            two_sided_materials.push(built.two_sided);
             material_ids.insert(name, materials.len() as u32 - 1);
             info.materials.push(name.to_string());
+            // Textures, only those some used material names, each built once.
+            let slot = match built.texture {
+                None => None,
+                Some(t) => Some(self.texture(&t, m, &mut texture_ids, &mut textures, &mut info)?),
+            };
+            material_textures.push(slot);
         }
+        self.assets.extend(self.textures.files.iter().cloned());
 
         // Count the users of each mesh file, to know which are instanced.
         let mut slots: BTreeMap<PathBuf, MeshSlot> = BTreeMap::new();
@@ -460,6 +509,8 @@ impl<'a> Builder<'a> {
             objects,
             materials,
             two_sided_materials,
+            material_textures,
+            textures,
             lights,
             light_pick,
             environment,

@@ -21,6 +21,9 @@ pub struct SceneDesc {
     /// Named materials, referred to by objects.
     #[serde(default)]
     pub materials: BTreeMap<String, Spanned<MaterialDesc>>,
+    /// Named textures, referred to by material colours.
+    #[serde(default)]
+    pub textures: BTreeMap<String, Spanned<TextureDesc>>,
     /// Named mesh files, loaded once and shared by every object that names them.
     #[serde(default)]
     pub meshes: BTreeMap<String, Spanned<MeshDesc>>,
@@ -92,14 +95,64 @@ pub enum MaterialKind {
 pub struct MaterialDesc {
     #[serde(rename = "type")]
     pub kind: MaterialKind,
-    pub albedo: Option<[f32; 3]>,
-    pub reflectance: Option<[f32; 3]>,
+    pub albedo: Option<ColorDesc>,
+    pub reflectance: Option<ColorDesc>,
     pub roughness: Option<f32>,
     pub ior: Option<f32>,
-    pub tint: Option<[f32; 3]>,
+    pub tint: Option<ColorDesc>,
     /// Opaque materials reflect on both faces unless this is `false`; then back faces are
     /// black, as Mitsuba 3's BSDFs are without a `twosided` wrapper.
     pub two_sided: Option<bool>,
+}
+
+/// A material colour: an RGB constant, or the name of a texture.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum ColorDesc {
+    Rgb([f32; 3]),
+    Texture(String),
+}
+
+/// The texture types.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TextureKind {
+    /// A PNG or JPEG file, sRGB-decoded, on the surface's UVs.
+    Image,
+    /// Two colours in a checkerboard on the surface's UVs.
+    Checker,
+    /// Perlin turbulence in world space, between two colours.
+    Turbulence,
+    /// Marble veins from turbulence in world space, between two colours.
+    Marble,
+}
+
+/// `[textures.NAME]`: one flat table; which keys apply depends on `type`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TextureDesc {
+    #[serde(rename = "type")]
+    pub kind: TextureKind,
+    /// Image: the file, relative to the scene file (spaces allowed).
+    pub file: Option<String>,
+    /// Image: `"repeat"` (default) or `"clamp"`.
+    pub wrap: Option<String>,
+    /// UV repeats (image, checker) or world frequency (turbulence, marble).
+    pub scale: Option<f32>,
+    /// Checker: the colours of even and odd squares.
+    pub even: Option<[f32; 3]>,
+    pub odd: Option<[f32; 3]>,
+    /// Turbulence and marble: the colours at 0 and 1.
+    pub low: Option<[f32; 3]>,
+    pub high: Option<[f32; 3]>,
+    /// Turbulence and marble: noise octaves (default 6).
+    pub octaves: Option<u32>,
+    /// Marble: stripes per world unit along x (default 1) and turbulence amplitude (default 5).
+    pub frequency: Option<f32>,
+    pub amplitude: Option<f32>,
+    /// Turbulence and marble: the seed of the noise permutation [default: the scene's
+    /// `[render] seed`, else 0]. The same seed gives the same noise on every machine.
+    pub seed: Option<u64>,
 }
 
 /// `[meshes.NAME]`.

@@ -1,19 +1,28 @@
 //! Material descriptions to materials: each type accepts only its own keys, and every value
 //! is range-checked, with errors at the material's line.
-use super::desc::{MaterialDesc, MaterialKind, SceneDesc};
+use super::desc::{ColorDesc, MaterialDesc, MaterialKind, SceneDesc};
 use super::error::SceneError;
 use super::parse::Parsed;
 use crate::material::{Dielectric, Diffuse, Material, Metal, Mirror};
 use crate::math::Rgb;
 use toml::Spanned;
 
-/// Builds material `name` from its description: the BSDF, and whether it reflects on both
-/// faces.
+/// A material built from its description.
+pub struct BuiltMaterial {
+    pub bsdf: Material,
+    /// Whether it reflects on both faces.
+    pub two_sided: bool,
+    /// The texture its colour comes from (albedo, reflectance or tint), if any; the BSDF then
+    /// holds a placeholder colour that the texture replaces at every hit.
+    pub texture: Option<String>,
+}
+
+/// Builds material `name` from its description.
 pub fn build_material(
     parsed: &Parsed<SceneDesc>,
     name: &str,
     m: &Spanned<MaterialDesc>,
-) -> Result<(Material, bool), SceneError> {
+) -> Result<BuiltMaterial, SceneError> {
     let err = |msg: String| parsed.error_at(m.span(), msg);
     let d = m.get_ref();
     let kind = match d.kind {
@@ -42,8 +51,16 @@ pub fn build_material(
             )));
         }
     }
-    let unit = |key: &str, v: Option<[f32; 3]>, default: f32| -> Result<Rgb, SceneError> {
-        let c = v.map(Rgb::from).unwrap_or(Rgb::splat(default));
+    let mut texture = None;
+    let mut unit = |key: &str, v: &Option<ColorDesc>, default: f32| -> Result<Rgb, SceneError> {
+        let c = match v {
+            None => Rgb::splat(default),
+            Some(ColorDesc::Rgb(c)) => Rgb::from(*c),
+            Some(ColorDesc::Texture(t)) => {
+                texture = Some(t.clone());
+                return Ok(Rgb::splat(default));
+            }
+        };
         if !c.is_finite() || c.min_element() < 0.0 || c.max_element() > 1.0 {
             return Err(err(format!(
                 "material `{name}`: `{key}` must be in [0, 1], not {c}"
@@ -54,10 +71,10 @@ pub fn build_material(
     let two_sided = d.two_sided.unwrap_or(true);
     let bsdf = match d.kind {
         MaterialKind::Diffuse => Material::Diffuse(Diffuse {
-            albedo: unit("albedo", d.albedo, 0.5)?,
+            albedo: unit("albedo", &d.albedo, 0.5)?,
         }),
         MaterialKind::Mirror => Material::Mirror(Mirror {
-            reflectance: unit("reflectance", d.reflectance, 1.0)?,
+            reflectance: unit("reflectance", &d.reflectance, 1.0)?,
         }),
         MaterialKind::Metal => {
             let roughness = d.roughness.unwrap_or(0.0);
@@ -67,7 +84,7 @@ pub fn build_material(
                 )));
             }
             Material::Metal(Metal {
-                reflectance: unit("reflectance", d.reflectance, 1.0)?,
+                reflectance: unit("reflectance", &d.reflectance, 1.0)?,
                 roughness,
             })
         }
@@ -80,9 +97,13 @@ pub fn build_material(
             }
             Material::Dielectric(Dielectric {
                 ior,
-                tint: unit("tint", d.tint, 1.0)?,
+                tint: unit("tint", &d.tint, 1.0)?,
             })
         }
     };
-    Ok((bsdf, two_sided))
+    Ok(BuiltMaterial {
+        bsdf,
+        two_sided,
+        texture,
+    })
 }

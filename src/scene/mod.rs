@@ -10,6 +10,7 @@ pub mod error;
 pub mod materials;
 pub mod parse;
 pub mod render_scene;
+pub mod textures;
 pub mod transform;
 
 pub use build::{LoadedScene, load_scene};

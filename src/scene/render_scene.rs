@@ -3,7 +3,9 @@ use crate::geometry::{Accel, PrimRef, Ray, Shape};
 use crate::light::{Distribution1D, Light};
 use crate::material::Material;
 use crate::math::Rgb;
+use crate::texture::Texture;
 use glam::{Vec2, Vec3, Vec3A};
+use std::borrow::Cow;
 
 /// One object of the scene: its material and, if it emits, its light.
 #[derive(Clone, Debug)]
@@ -31,6 +33,8 @@ pub struct SceneInfo {
     /// Triangles as rendered, counting every instance.
     pub instanced_triangles: usize,
     pub materials: Vec<String>,
+    /// Textures some material uses, as `name (kind)`.
+    pub textures: Vec<String>,
     pub point_lights: usize,
     pub area_lights: usize,
     pub environment: bool,
@@ -45,6 +49,9 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// Per material: whether an opaque material reflects on both faces.
     pub two_sided_materials: Vec<bool>,
+    /// Per material: the texture its colour comes from, if any.
+    pub material_textures: Vec<Option<u32>>,
+    pub textures: Vec<Texture>,
     pub lights: Vec<Light>,
     /// Chooses a light in proportion to its power (path integrator).
     pub light_pick: Option<Distribution1D>,
@@ -135,6 +142,20 @@ impl Scene {
     #[inline]
     pub fn material(&self, object: u32) -> &Material {
         &self.materials[self.objects[object as usize].material as usize]
+    }
+
+    /// The material at a hit, its textured colour filled in. Untextured materials are lent
+    /// as they are: a scene without textures evaluates none.
+    #[inline]
+    pub fn material_at(&self, hit: &SurfaceHit) -> Cow<'_, Material> {
+        let m = self.objects[hit.object as usize].material as usize;
+        match self.material_textures[m] {
+            None => Cow::Borrowed(&self.materials[m]),
+            Some(t) => {
+                let c = self.textures[t as usize].eval(hit.uv, hit.p);
+                Cow::Owned(self.materials[m].with_color(c))
+            }
+        }
     }
 
     /// True when light arriving from the shading side `wo_z` (local z of the outgoing
