@@ -47,7 +47,7 @@ pub use metal::Metal;
 pub use mirror::Mirror;
 
 /// The closed set of materials; dispatch is one `match` here.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Material {
     Diffuse(Diffuse),
     Mirror(Mirror),

@@ -5,7 +5,6 @@ use crate::material::Material;
 use crate::math::Rgb;
 use crate::texture::Texture;
 use glam::{Vec2, Vec3, Vec3A};
-use std::borrow::Cow;
 
 /// One object of the scene: its material and, if it emits, its light.
 #[derive(Clone, Debug)]
@@ -144,16 +143,16 @@ impl Scene {
         &self.materials[self.objects[object as usize].material as usize]
     }
 
-    /// The material at a hit, its textured colour filled in. Untextured materials are lent
-    /// as they are: a scene without textures evaluates none.
+    /// The material at a hit (a small `Copy` value), its textured colour filled in.
+    /// Untextured materials are returned as they are: a scene without textures evaluates none.
     #[inline]
-    pub fn material_at(&self, hit: &SurfaceHit) -> Cow<'_, Material> {
+    pub fn material_at(&self, hit: &SurfaceHit) -> Material {
         let m = self.objects[hit.object as usize].material as usize;
         match self.material_textures[m] {
-            None => Cow::Borrowed(&self.materials[m]),
+            None => self.materials[m],
             Some(t) => {
                 let c = self.textures[t as usize].eval(hit.uv, hit.p);
-                Cow::Owned(self.materials[m].with_color(c))
+                self.materials[m].with_color(c)
             }
         }
     }
