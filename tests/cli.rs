@@ -27,9 +27,62 @@ fn info_reports_what_the_scene_uses() {
     assert_eq!(v["area_lights"], 1);
     assert_eq!(v["point_lights"], 0);
     assert_eq!(v["materials"].as_array().unwrap().len(), 3);
+    assert!(v["load_seconds"].as_f64().unwrap() >= 0.0);
+    let rss = v["resident_bytes"].as_u64().unwrap();
+    assert!(rss > 1 << 20 && rss < 1 << 32, "resident {rss}");
+    assert!(v["textures"].as_array().unwrap().is_empty());
     let (code, out, _) = run(&["info", scene]);
     assert_eq!(code, 0);
     assert!(out.contains("36 stored") && out.contains("1 area"), "{out}");
+}
+
+#[test]
+fn preview_renders_a_quarter_size_with_few_samples() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell.toml");
+    let d = temp_dir("cli-preview");
+    let stats = d.join("p.json");
+    let out = d.join("p.png");
+    let (code, _, err) = run(&[
+        "render",
+        scene,
+        "--preview",
+        "--quiet",
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let (w, h, spp) = (
+        v["width"].as_u64().unwrap(),
+        v["height"].as_u64().unwrap(),
+        v["spp"].as_u64().unwrap(),
+    );
+    // A quarter of the scene's own size, and at most 4 spp.
+    let full: toml::Value = toml::from_str(&std::fs::read_to_string(scene).unwrap()).unwrap();
+    let r = &full["render"];
+    assert_eq!(w, r["width"].as_integer().unwrap() as u64 / 4);
+    assert_eq!(h, r["height"].as_integer().unwrap() as u64 / 4);
+    assert_eq!(spp, 4.min(r["spp"].as_integer().unwrap() as u64));
+    // An explicit --spp still wins.
+    let (code, _, err) = run(&[
+        "render",
+        scene,
+        "--preview",
+        "--spp",
+        "2",
+        "--quiet",
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(v["spp"], 2);
 }
 
 #[test]

@@ -3,11 +3,42 @@ use crate::scene::load_scene;
 use anyhow::Result;
 use std::path::Path;
 
+/// What `info --json` prints: the scene's contents and what loading it cost.
+#[derive(serde::Serialize)]
+struct Report<'a> {
+    #[serde(flatten)]
+    info: &'a crate::scene::render_scene::SceneInfo,
+    /// Parsing, loading assets and building every structure.
+    load_seconds: f64,
+    /// This process's resident memory once the scene is built (Linux; 0 elsewhere).
+    resident_bytes: u64,
+}
+
+/// `VmRSS` of /proc/self/status, in bytes.
+fn resident_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("VmRSS:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        })
+        .map_or(0, |kb| kb * 1024)
+}
+
 pub fn run(scene: &Path, camera: Option<&Path>, json: bool) -> Result<()> {
+    let start = std::time::Instant::now();
     let loaded = load_scene(scene, camera)?;
+    let load_seconds = start.elapsed().as_secs_f64();
+    let resident = resident_bytes();
     let i = &loaded.scene.info;
     if json {
-        println!("{}", serde_json::to_string_pretty(i)?);
+        let r = Report {
+            info: i,
+            load_seconds,
+            resident_bytes: resident,
+        };
+        println!("{}", serde_json::to_string_pretty(&r)?);
         return Ok(());
     }
     println!("scene:      {}", loaded.scene_path.display());
@@ -44,6 +75,11 @@ pub fn run(scene: &Path, camera: Option<&Path>, json: bool) -> Result<()> {
         }
     );
     println!("BVH build:  {:.3} s", i.bvh_build_seconds);
+    println!(
+        "load:       {:.3} s, {:.1} MiB resident",
+        load_seconds,
+        resident as f64 / (1 << 20) as f64
+    );
     for a in &i.assets {
         println!("asset:      {a}");
     }

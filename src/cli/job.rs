@@ -36,6 +36,10 @@ pub struct JobArgs {
     /// [default: the scene's, else 8].
     #[arg(long)]
     pub max_depth: Option<u32>,
+    /// A quick look: a quarter of the width and height and at most 4 samples per pixel
+    /// (explicit --size and --spp still win).
+    #[arg(long)]
+    pub preview: bool,
     /// Write the render's statistics as JSON.
     #[arg(long)]
     pub stats: Option<PathBuf>,
@@ -86,6 +90,11 @@ impl Job {
         let start = std::time::Instant::now();
         let loaded = load_scene(&args.scene, args.camera.as_deref())?;
         let mut settings = Settings::from_scene(&loaded.defaults);
+        if args.preview {
+            settings.width = (settings.width / 4).max(1);
+            settings.height = (settings.height / 4).max(1);
+            settings.spp = settings.spp.min(4);
+        }
         if let Some((w, h)) = args.size {
             settings.width = w;
             settings.height = h;
