@@ -192,6 +192,24 @@ impl Mesh {
     /// Object-space position, unit geometric normal (from the winding), shading normal
     /// (interpolated, unnormalised; if the file has normals) and UV of a hit.
     #[inline]
+    /// The mesh-space tangent ∂p/∂u of the hit triangle from its vertex UVs; zero when the
+    /// mesh has no UVs or the triangle's UVs are degenerate.
+    pub fn tangent(&self, h: &MeshHit) -> Vec3A {
+        let Some(uvs) = &self.data.uvs else {
+            return Vec3A::ZERO;
+        };
+        let [p0, p1, p2, _] = self.surf[h.slot as usize];
+        let idx = self.data.triangles[h.tri as usize];
+        let [t0, t1, t2] = idx.map(|k| uvs[k as usize]);
+        let (d1, d2) = (t1 - t0, t2 - t0);
+        let det = d1.x * d2.y - d1.y * d2.x;
+        if det.is_nan() || det.abs() <= 1e-12 {
+            return Vec3A::ZERO;
+        }
+        let t = ((p1 - p0) * d2.y - (p2 - p0) * d1.y) / det;
+        if t.is_finite() { t } else { Vec3A::ZERO }
+    }
+
     pub fn surface(&self, h: &MeshHit) -> (Vec3A, Vec3A, Option<Vec3A>, Vec2) {
         let [p0, p1, p2, ng] = self.surf[h.slot as usize];
         let b0 = 1.0 - h.b1 - h.b2;

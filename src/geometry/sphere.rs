@@ -76,6 +76,16 @@ impl Sphere {
         }
     }
 
+    /// World-space tangent along u (increasing φ) at outward unit normal `n`: the polar axis
+    /// crossed with the normal. Zero at the poles.
+    pub fn tangent(&self, n: Vec3A) -> Vec3A {
+        let axis = match &self.transform {
+            Some(m) => m.0.matrix3 * Vec3A::Z,
+            None => Vec3A::Z,
+        };
+        axis.cross(n)
+    }
+
     /// World-space bounds.
     pub fn bounds(&self) -> Aabb {
         let r = Vec3A::splat(self.radius);

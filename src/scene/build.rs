@@ -2,9 +2,11 @@
 //! builds the BVHs and the lights. Errors name the file and the line of the offending table.
 use super::desc::{CameraDesc, ObjectDesc, RenderDesc, SceneDesc, ShapeKind};
 use super::error::SceneError;
+use super::materials::NormalDesc;
 use super::materials::build_material;
 use super::parse::{Parsed, parse_camera, parse_scene};
 use super::render_scene::{Object, Scene, SceneInfo};
+use super::shading_normal::NormalMod;
 use super::textures::TextureBuilder;
 use super::transform::{compose, is_similarity};
 use crate::geometry::{Accel, Instance, Mesh, Plane, Quad, Shape, Sphere, accel::TopPrim};
@@ -12,6 +14,7 @@ use crate::light::{AreaLight, Distribution1D, EmitterShape, Light, PointLight};
 use crate::math::Rgb;
 use crate::mesh::{MeshData, load_mesh};
 use crate::texture::Texture;
+use crate::texture::image_texture::ColorSpace;
 use glam::{Affine3A, Vec3, Vec3A};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -100,12 +103,13 @@ impl<'a> Builder<'a> {
     fn texture<T>(
         &mut self,
         name: &str,
+        space: ColorSpace,
         user: &Spanned<T>,
-        ids: &mut BTreeMap<String, u32>,
+        ids: &mut BTreeMap<(String, ColorSpace), u32>,
         textures: &mut Vec<Texture>,
         info: &mut SceneInfo,
     ) -> Result<u32, SceneError> {
-        if let Some(&i) = ids.get(name) {
+        if let Some(&i) = ids.get(&(name.to_string(), space)) {
             return Ok(i);
         }
         let desc = &self.parsed.desc;
@@ -124,10 +128,10 @@ impl<'a> Builder<'a> {
             )
         })?;
         let seed = desc.render.seed.unwrap_or(0);
-        let built = self.textures.build(self.parsed, name, t, seed)?;
+        let built = self.textures.build(self.parsed, name, t, seed, space)?;
         info.textures.push(format!("{name} ({})", built.kind()));
         textures.push(built);
-        ids.insert(name.to_string(), textures.len() as u32 - 1);
+        ids.insert((name.to_string(), space), textures.len() as u32 - 1);
         Ok(textures.len() as u32 - 1)
     }
 
@@ -144,7 +148,8 @@ impl<'a> Builder<'a> {
         let mut materials = Vec::new();
         let mut two_sided_materials = Vec::new();
         let mut material_textures = Vec::new();
-        let mut texture_ids: BTreeMap<String, u32> = BTreeMap::new();
+        let mut material_normals = Vec::new();
+        let mut texture_ids: BTreeMap<(String, ColorSpace), u32> = BTreeMap::new();
         let mut textures = Vec::new();
         for o in &desc.objects {
             let name = o.get_ref().material.as_str();
@@ -167,11 +172,32 @@ impl<'a> Builder<'a> {
             material_ids.insert(name, materials.len() as u32 - 1);
             info.materials.push(name.to_string());
             // Textures, only those some used material names, each built once.
-            let slot = match built.texture {
+            let mut tex = |name: &str, space| {
+                self.texture(name, space, m, &mut texture_ids, &mut textures, &mut info)
+            };
+            let slot = match &built.texture {
                 None => None,
-                Some(t) => Some(self.texture(&t, m, &mut texture_ids, &mut textures, &mut info)?),
+                Some(t) => Some(tex(t, ColorSpace::Srgb)?),
             };
             material_textures.push(slot);
+            let normals = match &built.normals {
+                NormalDesc::None => NormalMod::None,
+                NormalDesc::Map(t) => {
+                    let i = tex(t, ColorSpace::Linear)?;
+                    if !matches!(textures[i as usize], Texture::Image { .. }) {
+                        return Err(self.err(
+                            m,
+                            format!("material `{name}`: `normal_map` must name an image texture"),
+                        ));
+                    }
+                    NormalMod::Map(i)
+                }
+                NormalDesc::Bump(t, s) => NormalMod::Bump(tex(t, ColorSpace::Linear)?, *s),
+            };
+            if normals != NormalMod::None {
+                info.normal_maps += 1;
+            }
+            material_normals.push(normals);
         }
         self.assets.extend(self.textures.files.iter().cloned());
 
@@ -510,6 +536,7 @@ impl<'a> Builder<'a> {
             materials,
             two_sided_materials,
             material_textures,
+            material_normals,
             textures,
             lights,
             light_pick,

@@ -103,6 +103,12 @@ pub struct MaterialDesc {
     /// Opaque materials reflect on both faces unless this is `false`; then back faces are
     /// black, as Mitsuba 3's BSDFs are without a `twosided` wrapper.
     pub two_sided: Option<bool>,
+    /// A tangent-space normal map: the name of an image texture, read as linear data.
+    pub normal_map: Option<String>,
+    /// A bump map: the name of any texture, whose luminance is the height.
+    pub bump: Option<String>,
+    /// Height per unit of UV (image and checker) or of world space (noise); default 1.
+    pub bump_strength: Option<f32>,
 }
 
 /// A material colour: an RGB constant, or the name of a texture.

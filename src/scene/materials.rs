@@ -15,6 +15,16 @@ pub struct BuiltMaterial {
     /// The texture its colour comes from (albedo, reflectance or tint), if any; the BSDF then
     /// holds a placeholder colour that the texture replaces at every hit.
     pub texture: Option<String>,
+    /// What bends its shading normal, if anything.
+    pub normals: NormalDesc,
+}
+
+/// A material's normal modifier, by texture name.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NormalDesc {
+    None,
+    Map(String),
+    Bump(String, f32),
 }
 
 /// Builds material `name` from its description.
@@ -69,6 +79,29 @@ pub fn build_material(
         Ok(c)
     };
     let two_sided = d.two_sided.unwrap_or(true);
+    let normals = match (&d.normal_map, &d.bump, d.bump_strength) {
+        (Some(_), Some(_), _) => {
+            return Err(err(format!(
+                "material `{name}`: give `normal_map` or `bump`, not both"
+            )));
+        }
+        (Some(_), None, Some(_)) | (None, None, Some(_)) => {
+            return Err(err(format!(
+                "material `{name}`: `bump_strength` needs `bump`"
+            )));
+        }
+        (Some(m), None, None) => NormalDesc::Map(m.clone()),
+        (None, Some(b), strength) => {
+            let s = strength.unwrap_or(1.0);
+            if !s.is_finite() {
+                return Err(err(format!(
+                    "material `{name}`: `bump_strength` must be finite, not {s}"
+                )));
+            }
+            NormalDesc::Bump(b.clone(), s)
+        }
+        (None, None, None) => NormalDesc::None,
+    };
     let bsdf = match d.kind {
         MaterialKind::Diffuse => Material::Diffuse(Diffuse {
             albedo: unit("albedo", &d.albedo, 0.5)?,
@@ -105,5 +138,6 @@ pub fn build_material(
         bsdf,
         two_sided,
         texture,
+        normals,
     })
 }

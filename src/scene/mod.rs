@@ -10,6 +10,7 @@ pub mod error;
 pub mod materials;
 pub mod parse;
 pub mod render_scene;
+pub mod shading_normal;
 pub mod textures;
 pub mod transform;
 

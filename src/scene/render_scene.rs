@@ -1,4 +1,5 @@
 //! The render-time scene: what the integrators see. It holds only what the description uses.
+use super::shading_normal::{self, NormalMod};
 use crate::geometry::{Accel, PrimRef, Ray, Shape};
 use crate::light::{Distribution1D, Light};
 use crate::material::Material;
@@ -34,6 +35,8 @@ pub struct SceneInfo {
     pub materials: Vec<String>,
     /// Textures some material uses, as `name (kind)`.
     pub textures: Vec<String>,
+    /// Materials with a normal or bump map.
+    pub normal_maps: usize,
     pub point_lights: usize,
     pub area_lights: usize,
     pub environment: bool,
@@ -50,6 +53,8 @@ pub struct Scene {
     pub two_sided_materials: Vec<bool>,
     /// Per material: the texture its colour comes from, if any.
     pub material_textures: Vec<Option<u32>>,
+    /// Per material: what bends its shading normal.
+    pub material_normals: Vec<NormalMod>,
     pub textures: Vec<Texture>,
     pub lights: Vec<Light>,
     /// Chooses a light in proportion to its power (path integrator).
@@ -121,14 +126,52 @@ impl Scene {
             }
             None => ng,
         };
+        let mut ns: Vec3 = ns.into();
+        let bend = self.material_normals[self.objects[object as usize].material as usize];
+        if bend != NormalMod::None {
+            let dpdu = self.tangent(&h.prim, ns.into());
+            ns = shading_normal::bend(
+                bend,
+                &self.textures,
+                ns,
+                ng.into(),
+                dpdu,
+                uv,
+                p.into(),
+                -Vec3::from(ray.d),
+            );
+        }
         Some(SurfaceHit {
             t: h.t,
             p: p.into(),
             ng: ng.into(),
-            ns: ns.into(),
+            ns,
             uv,
             object,
         })
+    }
+
+    /// The world tangent ∂p/∂u at a hit (zero where the surface has none), for normal maps.
+    fn tangent(&self, prim: &PrimRef, n: Vec3A) -> Vec3 {
+        let t = match prim {
+            PrimRef::Plane(i) => self.accel.planes[*i as usize].0.s,
+            PrimRef::Top(i) => match &self.accel.prims[*i as usize].shape {
+                Shape::Sphere(s) => s.tangent(n),
+                Shape::Quad(q) => q.edge_u,
+                Shape::Instance(_) => Vec3A::ZERO,
+            },
+            PrimRef::Triangle { top, hit } => {
+                let Shape::Instance(inst) = &self.accel.prims[*top as usize].shape else {
+                    return Vec3::ZERO;
+                };
+                let t = inst.mesh.tangent(hit);
+                match &inst.transform {
+                    Some(m) => m.0.matrix3 * t,
+                    None => t,
+                }
+            }
+        };
+        t.into()
     }
 
     /// True when the ray is blocked before `ray.tmax`.

@@ -23,13 +23,16 @@ pub struct TextureBuilder {
 }
 
 impl TextureBuilder {
-    /// Builds texture `name`; `default_seed` is the scene's `[render] seed`.
+    /// Builds texture `name`; `default_seed` is the scene's `[render] seed`, and `space`
+    /// says how an image file is decoded (sRGB colours, or linear data for normal and bump
+    /// maps).
     pub fn build(
         &mut self,
         parsed: &Parsed<SceneDesc>,
         name: &str,
         t: &Spanned<TextureDesc>,
         default_seed: u64,
+        space: ColorSpace,
     ) -> Result<Texture, SceneError> {
         let err = |msg: String| parsed.error_at(t.span(), format!("texture `{name}`: {msg}"));
         let d = t.get_ref();
@@ -106,7 +109,7 @@ impl TextureBuilder {
                 let path = parsed.dir().join(file);
                 let image = self
                     .cache
-                    .get(&path, ColorSpace::Srgb)
+                    .get(&path, space)
                     .map_err(|e| err(e.to_string()))?;
                 if !self.files.contains(&path) {
                     self.files.push(path);
