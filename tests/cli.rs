@@ -37,6 +37,45 @@ fn info_reports_what_the_scene_uses() {
 }
 
 #[test]
+fn info_shows_a_point_lit_sphere_pays_for_nothing_else() {
+    let scene = write_scene(
+        "info-sphere",
+        "[materials.m]\ntype = \"diffuse\"\n\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n\n[[lights]]\ntype = \"point\"\nposition = [0, 3, 0]\nintensity = [5, 5, 5]\n",
+        &camera([0.0, 0.0, 4.0], [0.0, 0.0, 0.0], 40.0),
+    );
+    let (code, out, err) = run(&["info", scene.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["distinct_meshes"], 0);
+    assert_eq!(v["unique_triangles"], 0);
+    assert_eq!(v["area_lights"], 0);
+    assert!(v["textures"].as_array().unwrap().is_empty());
+    let left: Vec<&str> = v["left_out"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap())
+        .collect();
+    for what in [
+        "triangle BVH",
+        "area-light sampling tables",
+        "textures",
+        "normal and bump maps",
+    ] {
+        assert!(left.contains(&what), "{what} not left out: {left:?}");
+    }
+    // The Cornell box needs its triangle BVH and its area light's tables.
+    let cornell = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell.toml");
+    let (_, out, _) = run(&["info", cornell, "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let left = v["left_out"].to_string();
+    assert!(
+        !left.contains("triangle BVH") && !left.contains("area-light"),
+        "{left}"
+    );
+}
+
+#[test]
 fn preview_renders_a_quarter_size_with_few_samples() {
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell.toml");
     let d = temp_dir("cli-preview");

@@ -75,6 +75,9 @@ pub fn run(scene: &Path, camera: Option<&Path>, json: bool) -> Result<()> {
         }
     );
     println!("BVH build:  {:.3} s", i.bvh_build_seconds);
+    if !i.left_out.is_empty() {
+        println!("left out:   {}", i.left_out.join(", "));
+    }
     println!(
         "load:       {:.3} s, {:.1} MiB resident",
         load_seconds,

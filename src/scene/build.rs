@@ -530,6 +530,17 @@ impl<'a> Builder<'a> {
             .map(|p| p.display().to_string())
             .collect();
         let light_pick = Distribution1D::new(lights.iter().map(|l| l.power()));
+        for (unused, what) in [
+            (info.distinct_meshes == 0, "triangle BVH"),
+            (info.instances == 0, "mesh instancing"),
+            (info.area_lights == 0, "area-light sampling tables"),
+            (info.textures.is_empty(), "textures"),
+            (info.normal_maps == 0, "normal and bump maps"),
+        ] {
+            if unused {
+                info.left_out.push(what.to_string());
+            }
+        }
         Ok(Scene {
             accel,
             objects,

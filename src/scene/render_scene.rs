@@ -37,6 +37,8 @@ pub struct SceneInfo {
     pub textures: Vec<String>,
     /// Materials with a normal or bump map.
     pub normal_maps: usize,
+    /// What this scene does not need and was not built.
+    pub left_out: Vec<String>,
     pub point_lights: usize,
     pub area_lights: usize,
     pub environment: bool,
