@@ -17,6 +17,9 @@ pub struct Instance {
     pub transform: Option<Box<(Affine3A, Affine3A)>>,
     /// Per-triangle object ids, for the mesh that merges all single-use meshes.
     pub tri_objects: Option<Vec<u32>>,
+    /// Per mesh part (OBJ `usemtl`), the object id, for an instance of a mesh with several
+    /// materials: a few ids per instance, while the mesh keeps the per-triangle parts.
+    pub part_objects: Option<Box<[u32]>>,
 }
 
 impl Instance {
@@ -244,6 +247,11 @@ impl Accel {
                         tri_objects: Some(ids),
                         ..
                     }) => ids[hit.tri as usize],
+                    Shape::Instance(Instance {
+                        part_objects: Some(ids),
+                        mesh,
+                        ..
+                    }) => ids[mesh.part_of(hit.tri)],
                     _ => p.object,
                 }
             }

@@ -39,6 +39,15 @@ pub struct MeshHit {
 }
 
 impl Mesh {
+    /// The OBJ material part of triangle `tri` (0 without parts).
+    #[inline]
+    pub fn part_of(&self, tri: u32) -> usize {
+        self.data
+            .parts
+            .as_ref()
+            .map_or(0, |p| p.of_triangle[tri as usize] as usize)
+    }
+
     /// Builds the BVH of `data`. Triangles with zero area are kept out of it.
     pub fn new(data: MeshData) -> Self {
         let start = std::time::Instant::now();

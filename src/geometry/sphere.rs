@@ -50,7 +50,9 @@ impl Sphere {
     }
 
     /// World-space point (re-projected onto the surface), outward unit normal and spherical
-    /// UV `(φ/2π, θ/π)` at parameter `t`.
+    /// UV `(φ/2π, 1 − θ/π)` at parameter `t`, θ measured from the local +z pole: an image's
+    /// top row lands on the +z pole and it reads unmirrored from outside, so ∂p/∂u, n and
+    /// n × ∂p/∂u (towards +z, increasing v) are a right-handed tangent frame.
     pub fn surface(&self, ray: &Ray, t: f32) -> (Vec3A, Vec3A, glam::Vec2) {
         let (o, d) = match &self.transform {
             Some(m) => (m.1.transform_point3a(ray.o), m.1.transform_vector3a(ray.d)),
@@ -66,7 +68,10 @@ impl Sphere {
             phi
         };
         let theta = n_local.z.clamp(-1.0, 1.0).acos();
-        let uv = glam::Vec2::new(phi / std::f32::consts::TAU, theta / std::f32::consts::PI);
+        let uv = glam::Vec2::new(
+            phi / std::f32::consts::TAU,
+            1.0 - theta / std::f32::consts::PI,
+        );
         match &self.transform {
             Some(m) => {
                 let n = m.1.matrix3.transpose() * n_local;

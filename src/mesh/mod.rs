@@ -13,8 +13,9 @@
 //!   around that vertex, and stays zero only for a vertex that no non-degenerate triangle
 //!   uses (so it is never shaded).
 //!
-//! Nothing else is read: colours, materials, per-face attributes and any other property
-//! are ignored. Positions and UVs are exactly as in the file (no axis swap, no flip of v).
+//! OBJ `mtllib`/`usemtl` are recorded in [`MeshData::parts`]; the library itself is read
+//! later, by [`load_materials`], only for objects that take their materials from it. Nothing
+//! else is read: colours, per-face attributes and any other property are ignored. Positions and UVs are exactly as in the file (no axis swap, no flip of v).
 //! Degenerate (zero-area) triangles are kept, in file order, so triangle indices match the
 //! file; the BVH leaves them out.
 //!
@@ -25,6 +26,7 @@ use glam::{DVec3, Vec2, Vec3};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+pub mod mtl;
 mod obj;
 mod ply;
 
@@ -41,6 +43,89 @@ pub struct MeshData {
     /// Triangles as indices into `positions`, counter-clockwise as in the file. Polygons
     /// are fan-triangulated, so a face of n vertices gives n - 2 triangles in a row.
     pub triangles: Vec<[u32; 3]>,
+    /// OBJ materials (`usemtl`), when the file names any.
+    pub parts: Option<Box<MeshParts>>,
+}
+
+/// An OBJ's material assignment: which `usemtl` name each triangle falls under.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshParts {
+    /// The first `mtllib` file name, as written (relative to the OBJ), and its line.
+    pub library: Option<(String, usize)>,
+    /// The `usemtl` names in order of first use, each with the line of that first use.
+    pub names: Vec<(String, usize)>,
+    /// Per triangle: an index into `names`, or [`MeshParts::UNTAGGED`] for faces before the
+    /// first `usemtl`.
+    pub of_triangle: Vec<u32>,
+    /// The line of the first face before any `usemtl`, if there is one.
+    pub first_untagged_line: Option<usize>,
+}
+
+impl MeshParts {
+    /// The part of faces that come before any `usemtl`.
+    pub const UNTAGGED: u32 = u32::MAX;
+}
+
+/// The library of `parts` (the `mtllib` of the OBJ at `obj`) and its materials, one per
+/// name in `parts.names`.
+///
+/// # Errors
+/// Names the OBJ and its line when the file has faces before any `usemtl`, names no
+/// `mtllib`, or uses a name that the library lacks; the library and its line when the
+/// library is unreadable or malformed.
+pub fn load_materials(
+    obj: &Path,
+    parts: &MeshParts,
+) -> Result<(PathBuf, Vec<mtl::MtlMaterial>), MeshError> {
+    let at_line =
+        |line: usize, message: String| MeshError::parse(obj, Location::line(line), message);
+    if let Some(line) = parts.first_untagged_line {
+        return Err(at_line(
+            line,
+            "this face comes before any `usemtl`, so it has no material: give the object a `material`".into(),
+        ));
+    }
+    let Some((library, line)) = &parts.library else {
+        let (name, line) = &parts.names[0];
+        return Err(at_line(
+            *line,
+            format!(
+                "`usemtl {}` but the file names no `mtllib`: give the object a `material`",
+                shown(name)
+            ),
+        ));
+    };
+    let lib_path = obj.parent().unwrap_or(Path::new("")).join(library);
+    let all = mtl::load(&lib_path).map_err(|e| match e {
+        MeshError::Io { source, .. } => at_line(
+            *line,
+            format!(
+                "cannot read the material library {}: {source}",
+                lib_path.display()
+            ),
+        ),
+        other => other,
+    })?;
+    let used = parts
+        .names
+        .iter()
+        .map(|(name, line)| {
+            all.iter()
+                .find(|m| &m.name == name)
+                .cloned()
+                .ok_or_else(|| {
+                    at_line(
+                        *line,
+                        format!(
+                            "`usemtl {}`: {} defines no such material",
+                            shown(name),
+                            lib_path.display()
+                        ),
+                    )
+                })
+        })
+        .collect::<Result<_, _>>()?;
+    Ok((lib_path, used))
 }
 
 /// Loads an OBJ or PLY mesh, chosen by the extension (`.obj` or `.ply`, any case).
@@ -423,6 +508,7 @@ mod tests {
 
     fn quad() -> MeshData {
         MeshData {
+            parts: None,
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
             normals: None,
             uvs: None,

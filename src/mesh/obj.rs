@@ -15,9 +15,11 @@
 //! - `v x y z w` is divided by `w` (as tobj does); `w = 0` is an error.
 //! - `l` (polyline) and `p` (point) elements are not surfaces and are ignored: a file with
 //!   only those has no faces ([`MeshError::NoFaces`]).
-//! - `mtllib` and `usemtl` are dropped before tobj sees them: no `.mtl` file is opened, so
-//!   a missing one (`notenoughindices.obj` names a `surface.mtl` that does not exist) is no
-//!   error, and materials never fail a load.
+//! - `mtllib` and `usemtl` are recorded here (as [`MeshParts`]: the library, the material
+//!   names and each triangle's name) and dropped before tobj sees them. No `.mtl` file is
+//!   opened while loading: the scene opens it ([`super::mtl`]) only when an object takes its
+//!   materials, so a missing one (`notenoughindices.obj` names a `surface.mtl` that does not
+//!   exist) fails nothing that does not need it.
 //! - Every model (`o`/`g`) of the file is merged into one [`MeshData`], with indices offset.
 //!   Normals (and separately UVs) are kept only when every face vertex of every model has
 //!   them; if any face vertex lacks one, the attribute is dropped for the whole mesh rather
@@ -28,7 +30,7 @@
 //!   0, or a reference to a vertex defined later) is an error naming the line.
 //! - Inline `#` comments are allowed; invalid UTF-8 is replaced (it can only matter in
 //!   names, which are unused).
-use super::{Attribute, DataProblem, IndexKind, Location, MeshData, MeshError, shown};
+use super::{Attribute, DataProblem, IndexKind, Location, MeshData, MeshError, MeshParts, shown};
 use glam::{Vec2, Vec3};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -65,7 +67,18 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<MeshData, MeshError> {
             format!("tobj failed to load it: {e}"),
         )
     })?;
-    merge(path, &models)
+    let mut mesh = merge(path, &models)?;
+    if !scanned.parts.names.is_empty() {
+        if scanned.parts.of_triangle.len() != mesh.triangles.len() {
+            return Err(MeshError::parse(
+                path,
+                Location::file(),
+                "tobj triangulated the faces differently from the material scan",
+            ));
+        }
+        mesh.parts = Some(Box::new(scanned.parts));
+    }
+    Ok(mesh)
 }
 
 /// What the scan found: the cleaned text for tobj and a few counts.
@@ -75,6 +88,8 @@ struct Scanned {
     positions: usize,
     /// Number of `f` lines (all with at least 3 vertices).
     faces: usize,
+    /// `mtllib`, `usemtl` and the material of every triangle.
+    parts: MeshParts,
 }
 
 /// How many `v`, `vt`, `vn` lines there are (in the whole file, or so far).
@@ -126,6 +141,9 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
     let mut seen = Counts::default();
     let mut faces = 0;
     let mut out = String::with_capacity(text.len() / 2);
+    let mut parts = MeshParts::default();
+    // The current `usemtl`, as an index into `parts.names`.
+    let mut current = MeshParts::UNTAGGED;
     for (i, line) in text.lines().enumerate() {
         let line_no = i + 1;
         let content = strip_comment(line);
@@ -252,12 +270,34 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
                 }
                 push_line(&mut out, std::iter::once("f").chain(words));
                 faces += 1;
+                if current == MeshParts::UNTAGGED && parts.first_untagged_line.is_none() {
+                    parts.first_untagged_line = Some(line_no);
+                }
+                parts
+                    .of_triangle
+                    .extend(std::iter::repeat_n(current, count - 2));
             }
             "o" | "g" => {
                 out.push_str(content.trim());
                 out.push('\n');
             }
-            // `l`, `p`, `s`, `mtllib`, `usemtl`, curves and anything unknown: not needed.
+            "mtllib" => {
+                let name = content.trim()["mtllib".len()..].trim();
+                if parts.library.is_none() && !name.is_empty() {
+                    parts.library = Some((name.to_string(), line_no));
+                }
+            }
+            "usemtl" => {
+                let name = content.trim()["usemtl".len()..].trim();
+                current = match parts.names.iter().position(|(n, _)| n == name) {
+                    Some(k) => k as u32,
+                    None => {
+                        parts.names.push((name.to_string(), line_no));
+                        parts.names.len() as u32 - 1
+                    }
+                };
+            }
+            // `l`, `p`, `s`, curves and anything unknown: not needed.
             _ => {}
         }
     }
@@ -265,6 +305,7 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
         text: out,
         positions: seen.v,
         faces,
+        parts,
     })
 }
 
@@ -346,6 +387,7 @@ fn merge(path: &Path, models: &[tobj::Model]) -> Result<MeshData, MeshError> {
         normals: has_normals.then(|| Vec::with_capacity(total)),
         uvs: has_uvs.then(|| Vec::with_capacity(total)),
         triangles: Vec::with_capacity(meshes.iter().map(|m| m.indices.len() / 3).sum()),
+        parts: None,
     };
     for m in meshes {
         if m.indices.len() % 3 != 0 || m.positions.len() % 3 != 0 {

@@ -87,6 +87,7 @@ pub(super) fn read<R: BufRead>(path: &Path, reader: R, len: u64) -> Result<MeshD
         normals: layout.has_normals.then(|| Vec::with_capacity(vertex_count)),
         uvs: layout.has_uvs.then(|| Vec::with_capacity(vertex_count)),
         triangles: Vec::with_capacity(face_count),
+        parts: None,
     };
     let last_needed = layout.vertex.max(layout.face).unwrap_or(0);
     let mut reader = Reader {

@@ -2,11 +2,8 @@
 //! builds the BVHs and the lights. Errors name the file and the line of the offending table.
 use super::desc::{CameraDesc, ObjectDesc, RenderDesc, SceneDesc, ShapeKind};
 use super::error::SceneError;
-use super::materials::NormalDesc;
-use super::materials::build_material;
 use super::parse::{Parsed, parse_camera, parse_scene};
 use super::render_scene::{Object, Scene, SceneInfo};
-use super::shading_normal::NormalMod;
 use super::textures::TextureBuilder;
 use super::transform::{compose, is_similarity};
 use crate::geometry::{Accel, Instance, Mesh, Plane, Quad, Shape, Sphere, accel::TopPrim};
@@ -20,6 +17,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use toml::Spanned;
+
+mod palette;
 
 /// A scene ready to render, with its camera description and default settings.
 pub struct LoadedScene {
@@ -143,64 +142,6 @@ impl<'a> Builder<'a> {
         let desc = &self.parsed.desc;
         let mut info = SceneInfo::default();
 
-        // Materials, only those some object uses.
-        let mut material_ids: BTreeMap<&str, u32> = BTreeMap::new();
-        let mut materials = Vec::new();
-        let mut two_sided_materials = Vec::new();
-        let mut material_textures = Vec::new();
-        let mut material_normals = Vec::new();
-        let mut texture_ids: BTreeMap<(String, ColorSpace), u32> = BTreeMap::new();
-        let mut textures = Vec::new();
-        for o in &desc.objects {
-            let name = o.get_ref().material.as_str();
-            if material_ids.contains_key(name) {
-                continue;
-            }
-            let m = desc.materials.get(name).ok_or_else(|| {
-                let known: Vec<&str> = desc.materials.keys().map(|k| k.as_str()).collect();
-                self.err(
-                    o,
-                    format!(
-                        "unknown material `{name}` (the scene defines: {})",
-                        known.join(", ")
-                    ),
-                )
-            })?;
-            let built = build_material(self.parsed, name, m)?;
-            materials.push(built.bsdf);
-            two_sided_materials.push(built.two_sided);
-            material_ids.insert(name, materials.len() as u32 - 1);
-            info.materials.push(name.to_string());
-            // Textures, only those some used material names, each built once.
-            let mut tex = |name: &str, space| {
-                self.texture(name, space, m, &mut texture_ids, &mut textures, &mut info)
-            };
-            let slot = match &built.texture {
-                None => None,
-                Some(t) => Some(tex(t, ColorSpace::Srgb)?),
-            };
-            material_textures.push(slot);
-            let normals = match &built.normals {
-                NormalDesc::None => NormalMod::None,
-                NormalDesc::Map(t) => {
-                    let i = tex(t, ColorSpace::Linear)?;
-                    if !matches!(textures[i as usize], Texture::Image { .. }) {
-                        return Err(self.err(
-                            m,
-                            format!("material `{name}`: `normal_map` must name an image texture"),
-                        ));
-                    }
-                    NormalMod::Map(i)
-                }
-                NormalDesc::Bump(t, s) => NormalMod::Bump(tex(t, ColorSpace::Linear)?, *s),
-            };
-            if normals != NormalMod::None {
-                info.normal_maps += 1;
-            }
-            material_normals.push(normals);
-        }
-        self.assets.extend(self.textures.files.iter().cloned());
-
         // Count the users of each mesh file, to know which are instanced.
         let mut slots: BTreeMap<PathBuf, MeshSlot> = BTreeMap::new();
         let mut object_mesh: Vec<Option<PathBuf>> = Vec::with_capacity(desc.objects.len());
@@ -261,6 +202,19 @@ impl<'a> Builder<'a> {
             self.assets.push(path.clone());
             slot.data = Some(data);
         }
+        // Materials, only those some object uses, and textures, only those they use.
+        let object_meshes: Vec<Option<(&Path, &MeshData)>> = object_mesh
+            .iter()
+            .map(|p| {
+                p.as_ref().map(|p| {
+                    let data = slots[p].data.as_ref().expect("loaded");
+                    (p.as_path(), data)
+                })
+            })
+            .collect();
+        let (palette, object_materials) = self.palette(&object_meshes, &mut info)?;
+        drop(object_meshes);
+        self.assets.extend(self.textures.files.iter().cloned());
         let mut shared: BTreeMap<PathBuf, Arc<Mesh>> = BTreeMap::new();
 
         let mut objects = Vec::new();
@@ -274,9 +228,11 @@ impl<'a> Builder<'a> {
             MergedMesh::default(),
         ];
 
-        for (o, mesh_path) in desc.objects.iter().zip(&object_mesh) {
+        for ((o, mesh_path), mats) in desc.objects.iter().zip(&object_mesh).zip(&object_materials) {
             let od = o.get_ref();
             let id = objects.len() as u32;
+            // The object ids of its parts: itself, then one more per extra `.mtl` material.
+            let part_objects: Vec<u32> = (id..id + mats.len() as u32).collect();
             let xf = match &od.transform {
                 Some(ops) => compose(ops).map_err(|m| self.err(o, m))?,
                 None => Affine3A::IDENTITY,
@@ -304,8 +260,17 @@ impl<'a> Builder<'a> {
                         );
                     }
                     let c = Vec3::from(od.center.unwrap_or([0.0; 3]));
-                    let sphere = if is_similarity(&xf) {
-                        let scale = xf.matrix3.x_axis.length();
+                    // A rotation matters only to a sphere whose surface is mapped: keep it
+                    // (and the transformed intersection) only then.
+                    let m0 = mats[0] as usize;
+                    let mapped = palette.textures_of[m0].is_some()
+                        || palette.normals[m0] != super::shading_normal::NormalMod::None;
+                    let scale = xf.matrix3.x_axis.length();
+                    let rotated = !xf.matrix3.abs_diff_eq(
+                        glam::Mat3A::from_diagonal(Vec3::splat(scale)),
+                        1e-6 * scale,
+                    );
+                    let sphere = if is_similarity(&xf) && !(mapped && rotated && !emits) {
                         Sphere {
                             center: xf.transform_point3a(c.into()),
                             radius: r * scale,
@@ -438,13 +403,15 @@ impl<'a> Builder<'a> {
                                 mesh,
                                 transform: (!identity).then(|| Box::new((xf, xf.inverse()))),
                                 tri_objects: None,
+                                part_objects: (part_objects.len() > 1)
+                                    .then(|| part_objects.clone().into_boxed_slice()),
                             }),
                             object: id,
                         });
                     } else {
                         let data = slot.data.take().expect("single users take their data");
                         let k = data.normals.is_some() as usize + 2 * data.uvs.is_some() as usize;
-                        merged[k].append(&data, &xf, id);
+                        merged[k].append(&data, &xf, &part_objects);
                     }
                 }
             }
@@ -458,14 +425,21 @@ impl<'a> Builder<'a> {
                 }
                 None => None,
             };
-            objects.push(Object {
-                name: od
-                    .name
-                    .clone()
-                    .unwrap_or_else(|| format!("{}#{}", od.kind.name(), id)),
-                material: material_ids[od.material.as_str()],
-                light,
-            });
+            let name = od
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("{}#{}", od.kind.name(), id));
+            for (k, &material) in mats.iter().enumerate() {
+                objects.push(Object {
+                    name: if k == 0 {
+                        name.clone()
+                    } else {
+                        format!("{name} part {k}")
+                    },
+                    material,
+                    light,
+                });
+            }
         }
         for m in merged {
             if m.data.triangles.is_empty() {
@@ -482,6 +456,7 @@ impl<'a> Builder<'a> {
                     mesh: Arc::new(mesh),
                     transform: None,
                     tri_objects: Some(m.objects),
+                    part_objects: None,
                 }),
                 object,
             });
@@ -544,11 +519,11 @@ impl<'a> Builder<'a> {
         Ok(Scene {
             accel,
             objects,
-            materials,
-            two_sided_materials,
-            material_textures,
-            material_normals,
-            textures,
+            materials: palette.materials,
+            two_sided_materials: palette.two_sided,
+            material_textures: palette.textures_of,
+            material_normals: palette.normals,
+            textures: palette.textures,
             lights,
             light_pick,
             environment,
@@ -596,7 +571,9 @@ struct MergedMesh {
 }
 
 impl MergedMesh {
-    fn append(&mut self, m: &MeshData, xf: &Affine3A, object: u32) {
+    /// Appends `m`, whose triangles belong to `objects[0]`, or with several objects to
+    /// `objects[part of the triangle]`.
+    fn append(&mut self, m: &MeshData, xf: &Affine3A, objects: &[u32]) {
         let base = self.data.positions.len() as u32;
         self.data
             .positions
@@ -622,7 +599,13 @@ impl MergedMesh {
             let t = t.map(|k| k + base);
             if mirrored { [t[0], t[2], t[1]] } else { t }
         }));
-        self.objects
-            .extend(std::iter::repeat_n(object, m.triangles.len()));
+        match (&m.parts, objects) {
+            (Some(parts), [_, _, ..]) => self
+                .objects
+                .extend(parts.of_triangle.iter().map(|&k| objects[k as usize])),
+            _ => self
+                .objects
+                .extend(std::iter::repeat_n(objects[0], m.triangles.len())),
+        }
     }
 }

@@ -198,7 +198,9 @@ pub struct ObjectDesc {
     pub kind: ShapeKind,
     /// An optional name, shown by `distray info`.
     pub name: Option<String>,
-    pub material: String,
+    /// A `[materials]` name. An OBJ mesh object may leave it out to take the materials of
+    /// its `.mtl` library.
+    pub material: Option<String>,
     /// Emitted radiance: makes the object an area light.
     pub emission: Option<[f32; 3]>,
     /// Emit from both faces (default: the front face only).

@@ -99,6 +99,7 @@ mod tests {
             image: Arc::new(ImageTexture::from_texels(1, 1, vec![c])),
             wrap: crate::texture::image_texture::Wrap::Repeat,
             scale: 1.0,
+            tint: Rgb::ONE,
         }]
     }
 
@@ -196,6 +197,7 @@ mod tests {
             )),
             wrap: crate::texture::image_texture::Wrap::Clamp,
             scale: 1.0,
+            tint: Rgb::ONE,
         }];
         let n = bend(
             NormalMod::Bump(0, 0.1),

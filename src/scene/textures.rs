@@ -6,10 +6,10 @@ use super::error::SceneError;
 use super::parse::Parsed;
 use crate::math::Rgb;
 use crate::texture::Texture;
-use crate::texture::image_texture::{ColorSpace, TextureCache, Wrap};
+use crate::texture::image_texture::{ColorSpace, TextureCache, TextureError, Wrap};
 use crate::texture::noise::Perlin;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use toml::Spanned;
 
@@ -23,6 +23,27 @@ pub struct TextureBuilder {
 }
 
 impl TextureBuilder {
+    /// An image texture of the file at `path`, decoded once whoever asks for it.
+    pub fn image_file(
+        &mut self,
+        path: &Path,
+        space: ColorSpace,
+        wrap: Wrap,
+        scale: f32,
+        tint: Rgb,
+    ) -> Result<Texture, TextureError> {
+        let image = self.cache.get(path, space)?;
+        if !self.files.iter().any(|f| f == path) {
+            self.files.push(path.to_path_buf());
+        }
+        Ok(Texture::Image {
+            image,
+            wrap,
+            scale,
+            tint,
+        })
+    }
+
     /// Builds texture `name`; `default_seed` is the scene's `[render] seed`, and `space`
     /// says how an image file is decoded (sRGB colours, or linear data for normal and bump
     /// maps).
@@ -106,19 +127,9 @@ impl TextureBuilder {
                     "clamp" => Wrap::Clamp,
                     w => return Err(err(format!("`wrap` is \"repeat\" or \"clamp\", not {w:?}"))),
                 };
-                let path = parsed.dir().join(file);
-                let image = self
-                    .cache
-                    .get(&path, space)
-                    .map_err(|e| err(e.to_string()))?;
-                if !self.files.contains(&path) {
-                    self.files.push(path);
-                }
-                Texture::Image {
-                    image,
-                    wrap,
-                    scale: positive("scale", d.scale, 1.0)?,
-                }
+                let scale = positive("scale", d.scale, 1.0)?;
+                self.image_file(&parsed.dir().join(file), space, wrap, scale, Rgb::ONE)
+                    .map_err(|e| err(e.to_string()))?
             }
             TextureKind::Checker => Texture::Checker {
                 even: colour("even", d.even, 0.8)?,

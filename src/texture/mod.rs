@@ -20,11 +20,13 @@ use std::sync::Arc;
 /// The closed set of textures.
 #[derive(Clone, Debug)]
 pub enum Texture {
-    /// An image on the surface's UVs, repeated `scale` times.
+    /// An image on the surface's UVs, repeated `scale` times, times `tint` (an OBJ
+    /// material's `Kd`; 1 otherwise).
     Image {
         image: Arc<ImageTexture>,
         wrap: Wrap,
         scale: f32,
+        tint: Rgb,
     },
     /// `even` and `odd` squares, `scale` per unit of UV.
     Checker { even: Rgb, odd: Rgb, scale: f32 },
@@ -52,7 +54,12 @@ impl Texture {
     /// The colour at surface coordinates `uv` and world point `p`; always finite, in [0, 1].
     pub fn eval(&self, uv: Vec2, p: Vec3) -> Rgb {
         let c = match self {
-            Texture::Image { image, wrap, scale } => image.sample(uv * *scale, *wrap),
+            Texture::Image {
+                image,
+                wrap,
+                scale,
+                tint,
+            } => image.sample(uv * *scale, *wrap) * *tint,
             Texture::Checker { even, odd, scale } => {
                 let q = (uv * *scale).floor();
                 let parity = (q.x as i64).wrapping_add(q.y as i64) & 1;
