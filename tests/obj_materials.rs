@@ -134,7 +134,7 @@ fn albedo_at(scene: &distray::scene::Scene, o: Vec3) -> Vec3 {
         .intersect(&Ray::new(o, Vec3::new(0.0, 0.0, -1.0), f32::INFINITY))
         .expect("the ray hits the square");
     match scene.material_at(&hit) {
-        Material::Diffuse(d) => d.albedo.into(),
+        Material::Diffuse(d) => d.albedo,
         m => panic!("{m:?}"),
     }
 }
