@@ -4,89 +4,34 @@ mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 /// A small render: 64x48 at 9 spp.
 const SMALL: [&str; 4] = ["--size", "64x48", "--spp", "9"];
-
-fn read(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
+const CORNELL: &str = "scenes/cornell.toml";
 
 fn render(out: &Path, extra: &[&str]) {
-    let st = distray_cmd(300)
-        .current_dir(ROOT)
-        .args(["render", "scenes/cornell.toml", "--quiet"])
-        .args(SMALL)
-        .arg("-o")
-        .arg(out)
-        .args(extra)
-        .status()
-        .unwrap();
-    assert!(st.success(), "render {extra:?}");
+    cli_render(CORNELL, out, &[&SMALL[..], extra].concat());
 }
 
 /// `distray serve` with `workers` TCP workers, every one of which takes part (`--wait-workers`;
 /// a worker joining mid-render has its own test below: this render is too short for one).
 fn render_tcp(out: &Path, extra: &[&str], workers: usize) -> String {
-    let mut args: Vec<&str> = SMALL.to_vec();
-    args.extend(extra);
-    let n = workers.to_string();
-    args.extend(["--wait-workers", &n]);
-    let o = out.to_str().unwrap();
-    args.extend(["-o", o]);
-    let server = Server::start(Path::new(ROOT), "scenes/cornell.toml", &args);
-    let mut children = Vec::new();
-    for _ in 0..workers {
-        children.push(server.worker(Path::new(ROOT), &["--threads", "1"]));
-    }
-    let (ok, log) = server.wait();
-    assert!(ok, "serve failed: {log}");
-    for c in children {
-        let (ok, err) = finish(c);
-        assert!(ok, "a worker failed: {err}");
-    }
-    log
-}
-
-#[cfg(feature = "mpi")]
-fn mpirun(np: usize, args: &[&str], envs: &[(&str, &str)]) -> std::process::Output {
-    let mut c = std::process::Command::new("timeout");
-    strip_launcher_env(&mut c);
-    c.current_dir(ROOT)
-        .args(["300", "mpirun", "--oversubscribe", "-np", &np.to_string()])
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .arg(env!("CARGO_BIN_EXE_distray"))
-        .args(args);
-    for (k, v) in envs {
-        c.env(k, v);
-    }
-    c.output().unwrap()
+    tcp_render(CORNELL, out, &[&SMALL[..], extra].concat(), workers)
 }
 
 /// `mpirun -np N distray render` of the small Cornell render to `out`, with `extra` flags.
 #[cfg(feature = "mpi")]
-fn mpi_render(
+fn mpi_render_small(
     np: usize,
     out: &Path,
     extra: &[&str],
     envs: &[(&str, &str)],
 ) -> std::process::Output {
-    let mut args = vec!["render", "scenes/cornell.toml", "--quiet"];
-    args.extend(SMALL);
-    args.extend(extra);
-    args.extend(["-o", out.to_str().unwrap()]);
-    mpirun(np, &args, envs)
+    mpi_render(np, CORNELL, out, &[&SMALL[..], extra].concat(), envs)
 }
 
 #[cfg(feature = "mpi")]
 fn render_mpi(np: usize, out: &Path, extra: &[&str]) {
-    let o = mpi_render(np, out, extra, &[]);
-    assert!(
-        o.status.success(),
-        "mpirun -np {np}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    mpi_render_ok(np, CORNELL, out, &[&SMALL[..], extra].concat());
 }
 
 #[test]
@@ -317,7 +262,7 @@ fn a_panic_on_a_rank_aborts_the_whole_job() {
     let d = temp_dir("panic");
     let out = d.join("p.exr");
     let t0 = std::time::Instant::now();
-    let o = mpi_render(3, &out, &[], &[("DISTRAY_TEST_PANIC_TASK", "2")]);
+    let o = mpi_render_small(3, &out, &[], &[("DISTRAY_TEST_PANIC_TASK", "2")]);
     assert!(!o.status.success());
     assert_ne!(o.status.code(), Some(124), "the job hung until the timeout");
     assert!(t0.elapsed().as_secs() < 120);
@@ -396,7 +341,7 @@ fn mpi_stats_name_the_transport_ranks_and_workers() {
     let d = temp_dir("mpistats");
     let out = d.join("s.exr");
     let stats = d.join("s.json");
-    let o = mpi_render(3, &out, &["--stats", stats.to_str().unwrap()], &[]);
+    let o = mpi_render_small(3, &out, &["--stats", stats.to_str().unwrap()], &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();

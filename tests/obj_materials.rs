@@ -87,7 +87,10 @@ fn map_kd_with_a_space_in_its_name_equals_the_same_texture_given_by_the_scene() 
     copy_fuze(explicit.parent().unwrap());
     let a = pixels(&from_mtl);
     let b = pixels(&explicit);
-    assert_eq!(a, b, "the .mtl material is exactly Kd 1 times the sRGB image");
+    assert_eq!(
+        a, b,
+        "the .mtl material is exactly Kd 1 times the sRGB image"
+    );
     // And the image is really textured: the label has several distinct colours.
     let mut distinct: Vec<[u32; 3]> = a.iter().map(|p| p.map(f32::to_bits)).collect();
     distinct.sort();
@@ -97,14 +100,21 @@ fn map_kd_with_a_space_in_its_name_equals_the_same_texture_given_by_the_scene() 
 
 #[test]
 fn the_scene_overrides_library_materials_by_name_and_objects_override_all() {
-    let override_mat = "[materials.\"a-super-duper-material\"]\ntype = \"diffuse\"\nalbedo = [0.2, 0.3, 0.4]";
+    let override_mat =
+        "[materials.\"a-super-duper-material\"]\ntype = \"diffuse\"\nalbedo = [0.2, 0.3, 0.4]";
     let by_name = write_scene("mtl-by-name", &fuze_scene("", override_mat), &fuze_camera());
     copy_fuze(by_name.parent().unwrap());
     let loaded = load_scene(&by_name, None).unwrap();
-    assert!(loaded.scene.info.textures.is_empty(), "the map is not loaded");
+    assert!(
+        loaded.scene.info.textures.is_empty(),
+        "the map is not loaded"
+    );
     assert!(!loaded.files.iter().any(|p| p.ends_with("fuze uv.jpg")));
     let flat = pixels(&by_name);
-    assert!(flat.iter().any(|p| (p[2] - 0.4).abs() < 1e-6 && (p[0] - 0.2).abs() < 1e-6));
+    assert!(
+        flat.iter()
+            .any(|p| (p[2] - 0.4).abs() < 1e-6 && (p[0] - 0.2).abs() < 1e-6)
+    );
 
     // An object's own material: the library is never opened, so a missing one is fine.
     let own = write_scene(
@@ -269,5 +279,8 @@ fn bad_libraries_are_errors_naming_the_file_and_line() {
         &camera([0.0, 0.0, 10.0], [0.0, 0.0, 0.0], 60.0),
     );
     let e = load_scene(&scene, None).err().unwrap().to_string();
-    assert!(e.contains("scene.toml:") && e.contains("needs `material`"), "{e}");
+    assert!(
+        e.contains("scene.toml:") && e.contains("needs `material`"),
+        "{e}"
+    );
 }

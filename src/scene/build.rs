@@ -266,10 +266,9 @@ impl<'a> Builder<'a> {
                     let mapped = palette.textures_of[m0].is_some()
                         || palette.normals[m0] != super::shading_normal::NormalMod::None;
                     let scale = xf.matrix3.x_axis.length();
-                    let rotated = !xf.matrix3.abs_diff_eq(
-                        glam::Mat3A::from_diagonal(Vec3::splat(scale)),
-                        1e-6 * scale,
-                    );
+                    let rotated = !xf
+                        .matrix3
+                        .abs_diff_eq(glam::Mat3A::from_diagonal(Vec3::splat(scale)), 1e-6 * scale);
                     let sphere = if is_similarity(&xf) && !(mapped && rotated && !emits) {
                         Sphere {
                             center: xf.transform_point3a(c.into()),

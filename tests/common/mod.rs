@@ -6,6 +6,10 @@ use distray::scene::{Camera, LoadedScene, load_scene};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
 
+pub mod cli;
+#[allow(unused_imports)]
+pub use cli::*;
+
 /// A fresh, empty folder for one test.
 pub fn temp_dir(tag: &str) -> PathBuf {
     static N: AtomicU32 = AtomicU32::new(0);

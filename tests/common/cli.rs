@@ -1,0 +1,89 @@
+//! Renders through the binary: `render` in-process threads, `serve` + `work` over TCP and
+//! `mpirun`, each of any scene of the repository, for byte-for-byte comparisons.
+use super::{Server, distray_cmd, finish, strip_launcher_env};
+use std::path::Path;
+
+/// The repository root: scene paths are relative to it.
+pub const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+pub fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// `distray render SCENE --quiet ARGS -o OUT`.
+pub fn cli_render(scene: &str, out: &Path, args: &[&str]) {
+    let st = distray_cmd(300)
+        .current_dir(ROOT)
+        .args(["render", scene, "--quiet"])
+        .args(args)
+        .arg("-o")
+        .arg(out)
+        .status()
+        .unwrap();
+    assert!(st.success(), "render {scene} {args:?}");
+}
+
+/// `distray serve SCENE ARGS -o OUT` with `workers` TCP workers of one thread, every one of
+/// which takes part (`--wait-workers`). Returns the server's log.
+pub fn tcp_render(scene: &str, out: &Path, args: &[&str], workers: usize) -> String {
+    let mut all: Vec<&str> = args.to_vec();
+    let n = workers.to_string();
+    all.extend(["--wait-workers", &n]);
+    let o = out.to_str().unwrap();
+    all.extend(["-o", o]);
+    let server = Server::start(Path::new(ROOT), scene, &all);
+    let mut children = Vec::new();
+    for _ in 0..workers {
+        children.push(server.worker(Path::new(ROOT), &["--threads", "1"]));
+    }
+    let (ok, log) = server.wait();
+    assert!(ok, "serve {scene} failed: {log}");
+    for c in children {
+        let (ok, err) = finish(c);
+        assert!(ok, "a worker failed: {err}");
+    }
+    log
+}
+
+/// `timeout 300 mpirun --oversubscribe -np N distray ARGS` in the repository root.
+#[cfg(feature = "mpi")]
+pub fn mpirun(np: usize, args: &[&str], envs: &[(&str, &str)]) -> std::process::Output {
+    let mut c = std::process::Command::new("timeout");
+    strip_launcher_env(&mut c);
+    c.current_dir(ROOT)
+        .args(["300", "mpirun", "--oversubscribe", "-np", &np.to_string()])
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .arg(env!("CARGO_BIN_EXE_distray"))
+        .args(args);
+    for (k, v) in envs {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+/// `mpirun -np N distray render SCENE --quiet ARGS -o OUT`.
+#[cfg(feature = "mpi")]
+pub fn mpi_render(
+    np: usize,
+    scene: &str,
+    out: &Path,
+    args: &[&str],
+    envs: &[(&str, &str)],
+) -> std::process::Output {
+    let mut all = vec!["render", scene, "--quiet"];
+    all.extend(args);
+    all.extend(["-o", out.to_str().unwrap()]);
+    mpirun(np, &all, envs)
+}
+
+/// [`mpi_render`], which must succeed.
+#[cfg(feature = "mpi")]
+pub fn mpi_render_ok(np: usize, scene: &str, out: &Path, args: &[&str]) {
+    let o = mpi_render(np, scene, out, args, &[]);
+    assert!(
+        o.status.success(),
+        "mpirun -np {np} {scene}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
