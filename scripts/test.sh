@@ -2,9 +2,12 @@
 # Runs every test of distray: rustfmt check, clippy with -D warnings (with and without the
 # `mpi` feature), then the unit and integration tests in release mode with `--features mpi`
 # (the MPI tests launch `timeout 300 mpirun --oversubscribe -np N`), and the tests of the
-# default build that differ from it (an mpirun launch of a build without MPI). Installs what it needs when it is missing:
+# default build that differ from it (an mpirun launch of a build without MPI). First it checks
+# that scripts/gen_assets.py still generates the committed scene assets. Installs what it
+# needs when it is missing:
 #   - the rustfmt and clippy components (rustup);
-#   - OpenMPI and libclang (apt-get), which the `mpi` cargo feature builds against.
+#   - OpenMPI and libclang (apt-get), which the `mpi` cargo feature builds against;
+#   - python3 (apt-get), for the asset check.
 # Usage: scripts/test.sh            (from anywhere; it works in the repository root)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -15,6 +18,7 @@ ensure_apt() {
   local missing=()
   command -v mpirun >/dev/null 2>&1 || missing+=(openmpi-bin)
   [ -e /usr/include/x86_64-linux-gnu/mpi.h ] || [ -e /usr/lib/x86_64-linux-gnu/openmpi/include/mpi.h ] || missing+=(libopenmpi-dev)
+  command -v python3 >/dev/null 2>&1 || missing+=(python3)
   compgen -G '/usr/lib/llvm-*/lib/libclang.so*' >/dev/null || compgen -G '/usr/lib/x86_64-linux-gnu/libclang-[0-9]*.so*' >/dev/null || missing+=(libclang-dev)
   if [ ${#missing[@]} -gt 0 ]; then
     log "installing ${missing[*]}"
@@ -32,6 +36,9 @@ ensure_rust_components() {
 
 ensure_rust_components
 ensure_apt
+
+log "scene assets: scripts/gen_assets.py --check (regenerated, compared with the committed ones)"
+python3 scripts/gen_assets.py --check >/dev/null || python3 scripts/gen_assets.py --check
 
 log "cargo fmt --check"
 cargo fmt --all -- --check
