@@ -1,6 +1,6 @@
 //! Renders through the binary: `render` in-process threads, `serve` + `work` over TCP and
 //! `mpirun`, each of any scene of the repository, for byte-for-byte comparisons.
-use super::{Server, distray_cmd, finish, strip_launcher_env};
+use super::{Server, distray_cmd, finish};
 use std::path::Path;
 
 /// The repository root: scene paths are relative to it.
@@ -49,7 +49,7 @@ pub fn tcp_render(scene: &str, out: &Path, args: &[&str], workers: usize) -> Str
 #[cfg(feature = "mpi")]
 pub fn mpirun(np: usize, args: &[&str], envs: &[(&str, &str)]) -> std::process::Output {
     let mut c = std::process::Command::new("timeout");
-    strip_launcher_env(&mut c);
+    super::strip_launcher_env(&mut c);
     c.current_dir(ROOT)
         .args(["300", "mpirun", "--oversubscribe", "-np", &np.to_string()])
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
