@@ -259,7 +259,11 @@ fn bad_libraries_are_errors_naming_the_file_and_line() {
         (
             format!("mtllib m.mtl\n{tri}usemtl a\nf 1 2 3\n"),
             Some("newmtl a\nmap_Kd no such image.png\n"),
-            vec!["scene.toml:", "map_Kd", "no such image.png"],
+            vec![
+                "scene.toml:",
+                "m.mtl:2: material `a`: map_Kd",
+                "no such image.png",
+            ],
         ),
         (
             format!("{tri}f 1 2 3\n"),

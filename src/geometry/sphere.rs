@@ -84,11 +84,18 @@ impl Sphere {
     /// World-space tangent along u (increasing φ) at outward unit normal `n`: the polar axis
     /// crossed with the normal. Zero at the poles.
     pub fn tangent(&self, n: Vec3A) -> Vec3A {
-        let axis = match &self.transform {
-            Some(m) => m.0.matrix3 * Vec3A::Z,
-            None => Vec3A::Z,
-        };
-        axis.cross(n)
+        match &self.transform {
+            // M(z × n) = det(M) (Mz × Mn) for a similarity: a mirror reverses the cross product.
+            Some(m) => {
+                let t = (m.0.matrix3 * Vec3A::Z).cross(n);
+                if m.0.matrix3.determinant() < 0.0 {
+                    -t
+                } else {
+                    t
+                }
+            }
+            None => Vec3A::Z.cross(n),
+        }
     }
 
     /// World-space bounds.

@@ -37,6 +37,9 @@ pub struct DiffuseMap {
     pub scale: f32,
     /// `-clamp on`.
     pub clamp: bool,
+    /// The library and the line of the `map_Kd`, for errors about the image.
+    pub library: PathBuf,
+    pub line: usize,
 }
 
 /// Reads the library at `path`.
@@ -47,7 +50,6 @@ pub fn load(path: &Path) -> Result<Vec<MtlMaterial>, MeshError> {
 
 /// Parses library text; `path` names it in errors and anchors its relative map paths.
 pub fn parse(path: &Path, text: &str) -> Result<Vec<MtlMaterial>, MeshError> {
-    let dir = path.parent().unwrap_or(Path::new(""));
     let mut out: Vec<MtlMaterial> = Vec::new();
     // Whether the current material set its Kd.
     let mut kd_set = false;
@@ -92,7 +94,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<MtlMaterial>, MeshError> {
             current.diffuse = parse_kd(rest).map_err(err)?;
             kd_set = true;
         } else {
-            current.diffuse_map = Some(parse_map(dir, rest).map_err(err)?);
+            current.diffuse_map = Some(parse_map(path, i + 1, rest).map_err(err)?);
         }
     }
     finish_material(out.last_mut(), kd_set);
@@ -144,7 +146,8 @@ fn parse_kd(rest: &str) -> Result<Vec3, String> {
 }
 
 /// `map_Kd [options] file name with spaces`.
-fn parse_map(dir: &Path, rest: &str) -> Result<DiffuseMap, String> {
+fn parse_map(library: &Path, line: usize, rest: &str) -> Result<DiffuseMap, String> {
+    let dir = library.parent().unwrap_or(Path::new(""));
     let mut scale = 1.0;
     let mut clamp = false;
     let mut rest = rest;
@@ -217,6 +220,8 @@ fn parse_map(dir: &Path, rest: &str) -> Result<DiffuseMap, String> {
         path: dir.join(file),
         scale,
         clamp,
+        library: library.to_path_buf(),
+        line,
     })
 }
 

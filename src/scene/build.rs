@@ -497,7 +497,7 @@ impl<'a> Builder<'a> {
         }
         let accel = Accel::new(prims, planes);
         info.bvh_build_seconds += accel.build_seconds;
-        info.objects = objects.len();
+        info.objects = desc.objects.len();
         info.assets = self
             .assets
             .iter()

@@ -179,7 +179,15 @@ impl Builder<'_> {
                     .textures
                     .image_file(&map.path, ColorSpace::Srgb, wrap, map.scale, kd)
                     .map_err(|e| {
-                        self.err(user, format!("{file}: material `{}`: map_Kd: {e}", m.name))
+                        self.err(
+                            user,
+                            format!(
+                                "{}:{}: material `{}`: map_Kd: {e}",
+                                map.library.display(),
+                                map.line,
+                                m.name
+                            ),
+                        )
                     })?;
                 let shown = map.path.file_name().map_or_else(
                     || map.path.display().to_string(),
