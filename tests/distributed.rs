@@ -367,8 +367,14 @@ fn in_process_workers_give_the_film_of_one() {
     s.spp = 5;
     let cam = Camera::new(&loaded.camera, s.width, s.height).unwrap();
     let (one, _) = render_local(&loaded.scene, &cam, &s, 1, &|_| {}).unwrap();
-    let (three, report) =
-        render_local_workers(&loaded.scene, &cam, &s, &[1, 2, 1], &|_| {}).unwrap();
+    let (three, report) = render_local_workers(
+        &loaded.scene,
+        &cam,
+        &s,
+        &[1, 2, 1],
+        &distray::dist::ServeOptions::plain(&|_, _| {}),
+    )
+    .unwrap();
     assert_eq!(one.pixels, three.pixels);
     assert_eq!(report.workers.len(), 3);
     assert_eq!(

@@ -2,8 +2,11 @@
 //! the progress bar, and writing the image and statistics.
 use crate::dist::Load;
 use crate::dist::hash::{hash_files, wire_path};
+use crate::dist::passes::{PassRecord, StopRule};
 use crate::dist::report::{DistReport, TaskRecord};
-use crate::image::write_image;
+use crate::dist::server::ServeOptions;
+use crate::image::{RgbImage, read_image, write_image};
+use crate::render::error::error_against;
 use crate::render::{Film, RenderStats, Settings};
 use crate::scene::desc::IntegratorKind;
 use crate::scene::{Camera, LoadedScene, load_scene};
@@ -46,6 +49,17 @@ pub struct JobArgs {
     /// Write one CSV line per finished task (where, who, how long): the scaling model's input.
     #[arg(long)]
     pub task_log: Option<PathBuf>,
+    /// Render in passes (4, 8, 16, ... samples per pixel, up to --spp) until the estimated
+    /// relMSE is at most this. The same bytes on any number of ranks or threads.
+    #[arg(long)]
+    pub target_error: Option<f64>,
+    /// Render in passes and stop at the first pass boundary after this many seconds.
+    #[arg(long)]
+    pub time_limit: Option<f64>,
+    /// A reference image (.exr, or .png) of the same size: the summary and `--stats` then
+    /// also give the true `rmse` and `rel_mse` against it.
+    #[arg(long)]
+    pub reference: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -67,6 +81,8 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
 /// A loaded, checked job.
 pub struct Job {
     pub args: JobArgs,
+    /// The `--reference` image, read and checked before rendering.
+    pub reference: Option<RgbImage>,
     pub loaded: LoadedScene,
     pub settings: Settings,
     pub camera: Camera,
@@ -112,10 +128,38 @@ impl Job {
             settings.max_depth = v;
         }
         settings.validate().map_err(anyhow::Error::msg)?;
+        for (flag, v) in [
+            ("--target-error", args.target_error),
+            ("--time-limit", args.time_limit),
+        ] {
+            if let Some(v) = v
+                && !(v.is_finite() && v > 0.0)
+            {
+                bail!("{flag} must be a positive number, not {v}");
+            }
+        }
         let camera = Camera::new(&loaded.camera, settings.width, settings.height)
             .map_err(|m| anyhow::anyhow!("{}: {m}", loaded.camera_path.display()))?;
+        let reference = match &args.reference {
+            None => None,
+            Some(path) => {
+                let r = read_image(path)?;
+                if (r.width, r.height) != (settings.width, settings.height) {
+                    bail!(
+                        "{}: the reference is {}x{} but the render is {}x{}",
+                        path.display(),
+                        r.width,
+                        r.height,
+                        settings.width,
+                        settings.height
+                    );
+                }
+                Some(r)
+            }
+        };
         Ok(Job {
             args: args.clone(),
+            reference,
             loaded,
             settings,
             camera,
@@ -135,6 +179,37 @@ impl Job {
         })
     }
 
+    /// When the render stops: `--target-error` and `--time-limit`.
+    pub fn stop_rule(&self) -> StopRule {
+        StopRule {
+            target_error: self.args.target_error,
+            time_limit: self.args.time_limit,
+        }
+    }
+
+    /// The progress bar and the callbacks of the server that drive it.
+    pub fn watch(&self) -> Watch {
+        let bar = self.progress_bar();
+        let b = bar.clone();
+        let progress = Box::new(move |n: u64, est: f64| {
+            b.inc(n);
+            b.set_message(format!("est. relMSE {est:.2e}"));
+        });
+        let b = bar.clone();
+        let on_pass = Box::new(move |p: &PassRecord| {
+            b.println(format!(
+                "pass done: {} spp in {:.2} s, est. relMSE {:.3e}",
+                p.spp, p.seconds, p.est_rel_mse
+            ));
+        });
+        Watch {
+            bar,
+            progress,
+            on_pass,
+            stop: self.stop_rule(),
+        }
+    }
+
     /// A progress bar over camera samples (hidden with `--quiet`).
     pub fn progress_bar(&self) -> indicatif::ProgressBar {
         let s = &self.settings;
@@ -145,7 +220,7 @@ impl Job {
         let b = indicatif::ProgressBar::new(total);
         b.set_style(
             indicatif::ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% {human_pos}/{human_len} samples, {per_sec}, ETA {eta}",
+                "{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% {human_pos}/{human_len} samples, {per_sec}, ETA {eta}, {msg}",
             )
             .expect("a valid template"),
         );
@@ -157,7 +232,13 @@ impl Job {
         let mut stats = RenderStats::new(&self.settings, report);
         stats.load_seconds = self.load_seconds;
         stats.bvh_build_seconds = self.loaded.scene.info.bvh_build_seconds;
-        write_image(&self.args.output, &film.image(self.settings.spp))?;
+        let image = film.image(report.spp);
+        if let (Some(r), Some(path)) = (&self.reference, &self.args.reference) {
+            stats.reference = Some(
+                error_against(&image, r).map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?,
+            );
+        }
+        write_image(&self.args.output, &image)?;
         if let Some(path) = &self.args.stats {
             let json = serde_json::to_string_pretty(&stats)?;
             std::fs::write(path, json + "\n")
@@ -175,6 +256,26 @@ impl Job {
         }
         eprintln!("{}", stats.summary());
         Ok(())
+    }
+}
+
+/// A progress bar with the callbacks that drive it, and the stop rule: what `serve` needs.
+pub struct Watch {
+    pub bar: indicatif::ProgressBar,
+    progress: Box<dyn Fn(u64, f64)>,
+    on_pass: Box<dyn Fn(&PassRecord)>,
+    stop: StopRule,
+}
+
+impl Watch {
+    /// Options for `serve`, waiting for `start_with` workers.
+    pub fn options(&self, start_with: usize) -> ServeOptions<'_> {
+        ServeOptions {
+            start_with,
+            stop: self.stop,
+            progress: &*self.progress,
+            on_pass: &*self.on_pass,
+        }
     }
 }
 

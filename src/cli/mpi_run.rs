@@ -32,9 +32,9 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
                 return Err(e);
             }
         };
-        let bar = job.progress_bar();
-        let result = serve(&mut server, &load, 1, &|n| bar.inc(n));
-        bar.finish_and_clear();
+        let watch = job.watch();
+        let result = serve(&mut server, &load, &watch.options(1));
+        watch.bar.finish_and_clear();
         let (film, report) = result?;
         drop(server);
         job.finish(&film, &report)

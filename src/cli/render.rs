@@ -20,14 +20,14 @@ pub fn run(a: RenderArgs) -> Result<()> {
     }
     let job = Job::prepare(&a.job)?;
     let threads = threads.unwrap_or_else(launch::all_cores);
-    let bar = job.progress_bar();
+    let watch = job.watch();
     let (film, report) = crate::dist::render_local_workers(
         &job.loaded.scene,
         &job.camera,
         &job.settings,
         &[threads],
-        &|n| bar.inc(n),
+        &watch.options(1),
     )?;
-    bar.finish_and_clear();
+    watch.bar.finish_and_clear();
     job.finish(&film, &report)
 }

@@ -36,8 +36,8 @@ pub fn run(a: ServeArgs) -> Result<()> {
             tcp.local_addr()
         );
     }
-    let bar = job.progress_bar();
-    let (film, report) = serve(&mut tcp, &load, a.wait_workers, &|n| bar.inc(n))?;
-    bar.finish_and_clear();
+    let watch = job.watch();
+    let (film, report) = serve(&mut tcp, &load, &watch.options(a.wait_workers))?;
+    watch.bar.finish_and_clear();
     job.finish(&film, &report)
 }

@@ -16,6 +16,7 @@ pub mod launch;
 pub mod local;
 #[cfg(feature = "mpi")]
 pub mod mpi;
+pub mod passes;
 pub mod protocol;
 pub mod report;
 mod run;
@@ -26,7 +27,8 @@ pub mod transport;
 pub mod wire;
 pub mod worker;
 
+pub use passes::{StopRule, Stopped};
 pub use protocol::{Load, Message};
 pub use run::{render_local, render_local_workers};
-pub use server::{ServeError, serve};
+pub use server::{ServeError, ServeOptions, serve};
 pub use worker::{FromDisk, Preloaded, WorkerError, run_worker};

@@ -56,6 +56,17 @@ impl TaskRecord {
 /// The server's account of a render.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct DistReport {
+    /// Samples per pixel rendered: all that were asked for, or where a progressive render
+    /// stopped.
+    #[serde(skip)]
+    pub spp: u32,
+    /// What ended the render.
+    pub stopped_by: super::passes::Stopped,
+    /// The estimated relMSE of the final film.
+    #[serde(skip)]
+    pub est_rel_mse: f64,
+    /// Every pass: samples per pixel, seconds and estimated relMSE at its end.
+    pub passes: Vec<super::passes::PassRecord>,
     pub transport: String,
     /// Processes taking part, server included.
     pub ranks: usize,

@@ -2,7 +2,7 @@
 use super::local::{LocalServer, LocalWorker};
 use super::protocol::Load;
 use super::report::DistReport;
-use super::server::{ServeError, serve};
+use super::server::{ServeError, ServeOptions, serve};
 use super::worker::{Preloaded, run_worker};
 use crate::render::{Film, RenderStats, Settings};
 use crate::scene::{Camera, Scene};
@@ -15,17 +15,20 @@ pub fn render_local(
     threads: usize,
     progress: &dyn Fn(u64),
 ) -> Result<(Film, RenderStats), ServeError> {
-    let (film, report) = render_local_workers(scene, camera, settings, &[threads], progress)?;
+    let samples = |n: u64, _: f64| progress(n);
+    let opts = ServeOptions::plain(&samples);
+    let (film, report) = render_local_workers(scene, camera, settings, &[threads], &opts)?;
     Ok((film, RenderStats::new(settings, &report)))
 }
 
-/// Renders with one in-process worker per entry of `threads`, each with that many threads.
+/// Renders with one in-process worker per entry of `threads`, each with that many threads,
+/// served as `opts` says.
 pub fn render_local_workers(
     scene: &Scene,
     camera: &Camera,
     settings: &Settings,
     threads: &[usize],
-    progress: &dyn Fn(u64),
+    opts: &ServeOptions<'_>,
 ) -> Result<(Film, DistReport), ServeError> {
     let mut server = LocalServer::new();
     let workers: Vec<(LocalWorker, usize)> =
@@ -51,6 +54,6 @@ pub fn render_local_workers(
                 }
             });
         }
-        serve(&mut server, &load, 1, progress)
+        serve(&mut server, &load, opts)
     })
 }

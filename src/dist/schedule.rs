@@ -82,6 +82,16 @@ impl Scheduler {
         }
     }
 
+    /// Every pixel again, for the sample indices of the next pass. What finished tasks cost
+    /// is kept (it sizes the next tasks), and ids go on from where they were.
+    pub fn next_pass(&mut self, samples: Range<u32>) {
+        debug_assert!(self.is_empty() && self.requeued.is_empty());
+        self.samples = samples;
+        self.x = 0;
+        self.y = 0;
+        self.remaining_pixels = self.width as u64 * self.height as u64;
+    }
+
     /// Pixels not yet handed out (re-queued ones included).
     pub fn remaining_pixels(&self) -> u64 {
         self.remaining_pixels

@@ -6,11 +6,13 @@
 //! [`ServerTransport::next_event`] between events and does nothing else, so its CPU cost is the
 //! cost of the messages.
 use super::host;
+use super::passes::{PassRecord, StopRule};
 use super::protocol::{Load, Message, Task, Traced};
 use super::report::{DistReport, TaskRecord, WorkerStats};
 use super::schedule::Scheduler;
 use super::transport::{PeerId, ServerEvent, ServerTransport};
 use crate::render::Film;
+use crate::render::error::{REL_EPSILON, estimated_rel_mse, mean_and_variance};
 use std::collections::{BTreeMap, HashMap};
 use std::time::Instant;
 
@@ -45,6 +47,31 @@ impl Peer {
     }
 }
 
+/// How [`serve`] runs and reports.
+pub struct ServeOptions<'a> {
+    /// No task is handed out before this many workers are ready (1: start with the first).
+    pub start_with: usize,
+    /// When to stop: after all samples in one pass, or progressively.
+    pub stop: StopRule,
+    /// Called with the camera samples of each result, and the estimated relMSE over the
+    /// pixels finished so far in the current pass.
+    pub progress: &'a dyn Fn(u64, f64),
+    /// Called after each pass.
+    pub on_pass: &'a dyn Fn(&PassRecord),
+}
+
+impl<'a> ServeOptions<'a> {
+    /// One pass of all samples, starting with the first worker, reporting to `progress`.
+    pub fn plain(progress: &'a dyn Fn(u64, f64)) -> Self {
+        ServeOptions {
+            start_with: 1,
+            stop: StopRule::default(),
+            progress,
+            on_pass: &|_| {},
+        }
+    }
+}
+
 /// The server's state for one frame.
 struct Server<'a, T: ServerTransport> {
     transport: &'a mut T,
@@ -54,30 +81,39 @@ struct Server<'a, T: ServerTransport> {
     film: Film,
     report: DistReport,
     first_ready: Option<Instant>,
-    progress: &'a dyn Fn(u64),
+    opts: &'a ServeOptions<'a>,
+    /// Samples per pixel at the end of each pass, and the current pass.
+    pass_ends: Vec<u32>,
+    pass: usize,
+    /// Σ over the pixels finished in this pass of Var/(mean² + ε), summed over channels, and
+    /// their count: the live estimate.
+    live_rel: f64,
+    live_pixels: u64,
     /// Stats of peers that are gone, kept for the report.
     departed: Vec<WorkerStats>,
     /// Render threads over the ready peers.
     threads: u32,
     /// Ready peers, and how many to wait for before the first task.
     ready: usize,
-    start_with: usize,
 }
 
-/// Renders the frame described by `load` on whatever workers the transport brings, calling
-/// `progress` with the camera samples of each result. No task is handed out before
-/// `start_with` workers are ready (1: start with the first).
+/// Renders the frame described by `load` on whatever workers the transport brings, in one
+/// pass or progressively (`opts.stop`), reporting through `opts`.
 pub fn serve<T: ServerTransport>(
     transport: &mut T,
     load: &Load,
-    start_with: usize,
-    progress: &dyn Fn(u64),
+    opts: &ServeOptions<'_>,
 ) -> Result<(Film, DistReport), ServeError> {
     let start = Instant::now();
     let cpu_start = host::thread_seconds();
     let s = &load.settings;
+    let pass_ends = opts.stop.pass_ends(s.spp);
     let mut server = Server {
-        sched: Scheduler::new(s.width, s.height, 0..s.spp),
+        sched: Scheduler::new(s.width, s.height, 0..pass_ends[0]),
+        pass_ends,
+        pass: 0,
+        live_rel: 0.0,
+        live_pixels: 0,
         film: Film::new(s.width, s.height),
         report: DistReport {
             transport: transport.name().into(),
@@ -87,11 +123,10 @@ pub fn serve<T: ServerTransport>(
         load,
         peers: BTreeMap::new(),
         first_ready: None,
-        progress,
+        opts,
         departed: Vec::new(),
         threads: 0,
         ready: 0,
-        start_with: start_with.max(1),
     };
     let result = server.run();
     // Everyone is told to stop, whatever the outcome.
@@ -142,7 +177,10 @@ impl<T: ServerTransport> Server<'_, T> {
 
     fn run(&mut self) -> Result<(), ServeError> {
         let mut waiting_said = false;
-        while !(self.sched.is_empty() && self.in_flight() == 0) {
+        loop {
+            if self.sched.is_empty() && self.in_flight() == 0 && self.end_pass() {
+                return Ok(());
+            }
             if self.peers.is_empty() && !waiting_said && self.transport.open_membership() {
                 eprintln!("distray: waiting for workers");
                 waiting_said = true;
@@ -174,7 +212,37 @@ impl<T: ServerTransport> Server<'_, T> {
                 return Err(ServeError::NoWorkers(self.report.dropped_workers.clone()));
             }
         }
-        Ok(())
+    }
+
+    /// Records the pass just finished; true when the render stops there, else starts the
+    /// next pass.
+    fn end_pass(&mut self) -> bool {
+        let spp_done = self.pass_ends[self.pass];
+        let seconds = self.first_ready.map_or(0.0, |t| t.elapsed().as_secs_f64());
+        let record = PassRecord {
+            spp: spp_done,
+            seconds,
+            est_rel_mse: estimated_rel_mse(&self.film, spp_done),
+        };
+        self.report.passes.push(record);
+        (self.opts.on_pass)(&record);
+        let spp = *self.pass_ends.last().expect("at least one pass");
+        if let Some(why) = self
+            .opts
+            .stop
+            .stop_after(spp_done, spp, record.est_rel_mse, seconds)
+        {
+            self.report.spp = spp_done;
+            self.report.stopped_by = why;
+            self.report.est_rel_mse = record.est_rel_mse;
+            return true;
+        }
+        self.pass += 1;
+        self.live_rel = 0.0;
+        self.live_pixels = 0;
+        self.sched.next_pass(spp_done..self.pass_ends[self.pass]);
+        self.fill_all();
+        false
     }
 
     fn on_message(&mut self, peer: PeerId, msg: Message) {
@@ -189,7 +257,7 @@ impl<T: ServerTransport> Server<'_, T> {
                 p.name = format!("{} ({})", l.host, p.name);
                 self.threads += l.threads;
                 self.ready += 1;
-                if self.ready >= self.start_with && self.first_ready.is_none() {
+                if self.ready >= self.opts.start_with.max(1) && self.first_ready.is_none() {
                     self.first_ready = Some(now);
                     self.fill_all();
                 } else {
@@ -224,6 +292,21 @@ impl<T: ServerTransport> Server<'_, T> {
 
     fn accept(&mut self, peer: PeerId, t: &Traced) {
         self.film.add_traced(t.rect, &t.sum, &t.sum_sq);
+        // The live estimate, over this task's pixels as they now stand.
+        let spp_done = self.pass_ends[self.pass];
+        let w = self.film.width as usize;
+        for y in t.rect.y..t.rect.y + t.rect.h {
+            let row = y as usize * w;
+            for px in
+                &self.film.pixels[row + t.rect.x as usize..row + (t.rect.x + t.rect.w) as usize]
+            {
+                let (m, v) = mean_and_variance(px, spp_done);
+                self.live_rel += (0..3)
+                    .map(|c| v[c] / (m[c] * m[c] + REL_EPSILON))
+                    .sum::<f64>();
+            }
+        }
+        self.live_pixels += t.rect.pixel_count();
         let p = self.peers.get_mut(&peer).expect("the peer is known");
         let samples = t.rect.pixel_count() * t.samples.len() as u64;
         self.sched.observe(
@@ -251,7 +334,10 @@ impl<T: ServerTransport> Server<'_, T> {
             done_at,
             bytes: 3 + 56 + t.rect.pixel_count() * 24,
         });
-        (self.progress)(samples);
+        (self.opts.progress)(
+            samples,
+            self.live_rel / (3 * self.live_pixels.max(1)) as f64,
+        );
     }
 
     /// Tops up one ready peer to its target of tasks in flight.

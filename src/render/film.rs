@@ -56,28 +56,17 @@ impl Film {
         }
     }
 
-    /// Each pixel's estimated variance of its mean over `spp` samples: the sample variance
-    /// (from the sums of squares, with Bessel's correction) divided by `spp`. Zero for one
-    /// sample. For stratified samples it overestimates, which only makes bounds built on it
-    /// looser.
+    /// Each pixel's estimated variance of its mean over `spp` samples (see
+    /// [`super::error::mean_and_variance`]). For stratified samples it overestimates, which
+    /// only makes bounds built on it looser.
     pub fn variance_image(&self, spp: u32) -> RgbImage {
-        let n = spp as f64;
         RgbImage {
             width: self.width,
             height: self.height,
             pixels: self
                 .pixels
                 .iter()
-                .map(|p| {
-                    std::array::from_fn(|c| {
-                        if spp < 2 {
-                            return 0.0;
-                        }
-                        let m = p.sum[c] / n;
-                        let var = (p.sum_sq[c] / n - m * m).max(0.0) * n / (n - 1.0);
-                        (var / n) as f32
-                    })
-                })
+                .map(|p| super::error::mean_and_variance(p, spp).1.map(|v| v as f32))
                 .collect(),
         }
     }

@@ -1,4 +1,5 @@
 //! Render statistics: the summary line and the `--stats` JSON.
+use super::error::ErrorAgainst;
 use super::settings::Settings;
 use crate::dist::report::DistReport;
 
@@ -18,6 +19,11 @@ pub struct RenderStats {
     pub bvh_build_seconds: f64,
     /// The server's CPU time as a share of the render's wall time.
     pub server_cpu_share: f64,
+    /// The render's own estimate of its relMSE (see [`super::error`]).
+    pub est_rel_mse: f64,
+    /// With `--reference`: the true `rmse` and `rel_mse`.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<ErrorAgainst>,
     /// Render seconds, rays, NaN samples, transport, ranks, server CPU, bytes and the
     /// per-worker figures (see [`DistReport`]), at the top level of the JSON.
     #[serde(flatten)]
@@ -26,13 +32,15 @@ pub struct RenderStats {
 
 impl RenderStats {
     pub fn new(settings: &Settings, r: &DistReport) -> Self {
-        let camera_samples = settings.width as u64 * settings.height as u64 * settings.spp as u64;
+        // A progressive render may stop before all of `settings.spp`.
+        let spp = if r.spp > 0 { r.spp } else { settings.spp };
+        let camera_samples = settings.width as u64 * settings.height as u64 * spp as u64;
         let per = |n: f64| if r.seconds > 0.0 { n / r.seconds } else { 0.0 };
         RenderStats {
             load_seconds: 0.0,
             width: settings.width,
             height: settings.height,
-            spp: settings.spp,
+            spp,
             camera_samples,
             samples_per_second: per(camera_samples as f64),
             rays_per_second: per(r.rays as f64),
@@ -41,6 +49,8 @@ impl RenderStats {
             seed: settings.seed,
             bvh_build_seconds: 0.0,
             server_cpu_share: per(r.server_cpu_seconds),
+            est_rel_mse: r.est_rel_mse,
+            reference: None,
             dist: r.clone(),
         }
     }
@@ -59,6 +69,16 @@ impl RenderStats {
             self.samples_per_second / 1e6,
             d.nan_samples
         );
+        s += &format!("; est. relMSE {:.3e}", self.est_rel_mse);
+        if d.stopped_by != crate::dist::Stopped::Samples {
+            s += &format!(" (stopped by {})", d.stopped_by.name());
+        }
+        if let Some(e) = &self.reference {
+            s += &format!(
+                ", against the reference: relMSE {:.3e}, RMSE {:.3e}",
+                e.rel_mse, e.rmse
+            );
+        }
         if d.transport != "local" {
             s += &format!(
                 "; {} tasks over {} with {} workers, {} threads; server CPU {:.2}%",

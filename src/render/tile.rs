@@ -51,8 +51,9 @@ pub struct TileResult {
 
 /// Renders samples `samples.start..samples.end` of every pixel of `rect`.
 ///
-/// The film position of sample `s` is stratified on a ⌊√spp⌋² grid for the Whitted integrator
-/// (the original system's N×N primary samples; samples beyond the grid are uniform) and uniform
+/// The film position of sample `s` is stratified on a ⌊√n⌋² grid of the range's n samples for
+/// the Whitted integrator (the original system's N×N primary samples, n = spp in a plain
+/// render; samples beyond the grid are uniform) and uniform
 /// in the pixel square for the path tracer: a box filter either way. Samples are summed in index
 /// order.
 pub fn render_tile(
@@ -67,8 +68,11 @@ pub fn render_tile(
         kind: settings.integrator,
         max_depth: settings.max_depth,
     };
+    // Whitted stratifies the task's samples on their own grid: for a plain render that is
+    // all `spp` of a pixel, and each pass of a progressive render is stratified by itself, so
+    // a render stopped after any pass is an unbiased, stratified estimate.
     let grid = match settings.integrator {
-        IntegratorKind::Whitted => (settings.spp as f32).sqrt() as u32,
+        IntegratorKind::Whitted => (samples.len() as f32).sqrt() as u32,
         IntegratorKind::Path => 0,
         IntegratorKind::Constant => return constant_tile(rect, samples),
     };
@@ -81,8 +85,9 @@ pub fn render_tile(
             for s in samples.clone() {
                 let mut rng = SampleRng::new(settings.seed, x, y, s);
                 let j = rng.uniform2();
-                let offset = if s < grid * grid {
-                    stratified(s, grid, j)
+                let k = s - samples.start;
+                let offset = if k < grid * grid {
+                    stratified(k, grid, j)
                 } else {
                     j
                 };

@@ -1,0 +1,156 @@
+//! How far a render is from the truth: its own estimate from the per-pixel noise, and, given a
+//! reference image, the true error.
+//!
+//! relMSE follows the convention of the denoising and path-guiding literature (e.g. Müller et
+//! al. 2017, Rousselle et al. 2011): the mean over pixels and channels of
+//! `error² / (reference² + ε)` with ε = 1e-2, which keeps dark pixels from dominating.
+//! The estimate replaces error² by each pixel's variance of its mean and the reference by
+//! the pixel's own mean: for an unbiased estimator its expectation is the true relMSE to
+//! first order.
+use super::film::{Film, PixelSum};
+use crate::image::RgbImage;
+
+/// The ε of relMSE's denominator.
+pub const REL_EPSILON: f64 = 1e-2;
+
+/// A pixel's mean and the variance of that mean over `spp` samples (sample variance with
+/// Bessel's correction, divided by `spp`; zero below two samples).
+pub fn mean_and_variance(p: &PixelSum, spp: u32) -> ([f64; 3], [f64; 3]) {
+    let n = spp as f64;
+    let mean = p.sum.map(|s| s / n);
+    let var = std::array::from_fn(|c| {
+        if spp < 2 {
+            0.0
+        } else {
+            (p.sum_sq[c] / n - mean[c] * mean[c]).max(0.0) * n / (n - 1.0) / n
+        }
+    });
+    (mean, var)
+}
+
+/// The estimated relMSE of `film` at `spp` samples per pixel: mean over pixels and channels
+/// of Var[mean] / (mean² + ε).
+pub fn estimated_rel_mse(film: &Film, spp: u32) -> f64 {
+    if film.pixels.is_empty() {
+        return 0.0;
+    }
+    let total: f64 = film
+        .pixels
+        .iter()
+        .map(|p| {
+            let (m, v) = mean_and_variance(p, spp);
+            (0..3)
+                .map(|c| v[c] / (m[c] * m[c] + REL_EPSILON))
+                .sum::<f64>()
+        })
+        .sum();
+    total / (3 * film.pixels.len()) as f64
+}
+
+/// True errors of an image against a reference of the same size.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ErrorAgainst {
+    /// Root mean square error over pixels and channels.
+    pub rmse: f64,
+    /// Mean over pixels and channels of (image − reference)² / (reference² + ε).
+    pub rel_mse: f64,
+}
+
+/// The error of `image` against `reference`.
+///
+/// # Errors
+/// The sizes differ, or the reference holds a NaN or infinite value.
+pub fn error_against(image: &RgbImage, reference: &RgbImage) -> Result<ErrorAgainst, String> {
+    if (image.width, image.height) != (reference.width, reference.height) {
+        return Err(format!(
+            "the reference is {}x{} but the render is {}x{}",
+            reference.width, reference.height, image.width, image.height
+        ));
+    }
+    if let Some(i) = reference
+        .pixels
+        .iter()
+        .position(|p| p.iter().any(|v| !v.is_finite()))
+    {
+        let (x, y) = (i as u32 % reference.width, i as u32 / reference.width);
+        return Err(format!(
+            "the reference has a NaN or infinite value at pixel ({x}, {y})"
+        ));
+    }
+    let (mut se, mut rel) = (0.0f64, 0.0f64);
+    for (a, r) in image.pixels.iter().zip(&reference.pixels) {
+        for c in 0..3 {
+            let (a, r) = (a[c] as f64, r[c] as f64);
+            se += (a - r) * (a - r);
+            rel += (a - r) * (a - r) / (r * r + REL_EPSILON);
+        }
+    }
+    let n = (3 * image.pixels.len()).max(1) as f64;
+    Ok(ErrorAgainst {
+        rmse: (se / n).sqrt(),
+        rel_mse: rel / n,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn film_of(samples: &[&[f32]]) -> Film {
+        let mut f = Film::new(samples.len() as u32, 1);
+        for (p, s) in f.pixels.iter_mut().zip(samples) {
+            for &v in s.iter() {
+                for c in 0..3 {
+                    p.sum[c] += v as f64;
+                    p.sum_sq[c] += (v as f64) * (v as f64);
+                }
+            }
+        }
+        f
+    }
+
+    #[test]
+    fn variance_of_the_mean_matches_the_textbook_formula() {
+        let f = film_of(&[&[1.0, 2.0, 3.0, 4.0]]);
+        let (m, v) = mean_and_variance(&f.pixels[0], 4);
+        assert_eq!(m[0], 2.5);
+        // Sample variance 5/3, over 4 samples.
+        assert!((v[1] - 5.0 / 12.0).abs() < 1e-12, "{v:?}");
+        assert_eq!(mean_and_variance(&f.pixels[0], 1).1, [0.0; 3]);
+    }
+
+    #[test]
+    fn estimated_rel_mse_averages_pixels_and_channels() {
+        // A constant pixel contributes 0; the other Var/(m² + ε).
+        let f = film_of(&[&[0.5, 0.5], &[0.0, 1.0]]);
+        let want = (0.0 + 0.25 / (0.25 + REL_EPSILON)) / 2.0;
+        assert!((estimated_rel_mse(&f, 2) - want).abs() < 1e-12);
+    }
+
+    #[test]
+    fn true_error_against_a_reference() {
+        let img = RgbImage {
+            width: 2,
+            height: 1,
+            pixels: vec![[1.0, 1.0, 1.0], [0.0, 0.0, 0.0]],
+        };
+        let mut reference = img.clone();
+        reference.pixels[1] = [0.1, 0.1, 0.1];
+        let e = error_against(&img, &reference).unwrap();
+        assert!((e.rmse - (0.01f64 / 2.0).sqrt()).abs() < 1e-6);
+        let rel = 0.01 / (0.01 + REL_EPSILON) / 2.0;
+        assert!((e.rel_mse - rel).abs() < 1e-6);
+        let small = RgbImage {
+            width: 1,
+            height: 1,
+            pixels: vec![[0.0; 3]],
+        };
+        assert!(error_against(&img, &small).unwrap_err().contains("1x1"));
+        reference.pixels[0][2] = f32::NAN;
+        assert!(
+            error_against(&img, &reference)
+                .unwrap_err()
+                .contains("(0, 0)")
+        );
+    }
+}
