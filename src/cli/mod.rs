@@ -1,6 +1,7 @@
 //! The command-line front end. `main` parses flags with clap and reports errors on stderr with
 //! a non-zero exit; no input makes it panic.
 mod bench_rays;
+mod converge;
 mod diff;
 mod info;
 mod job;
@@ -29,6 +30,8 @@ pub enum Command {
     Serve(serve::ServeArgs),
     /// Render for a TCP server until it says Quit.
     Work(work::WorkArgs),
+    /// A convergence study: error against run time over sample counts, as CSV (and SVG).
+    Converge(converge::ConvergeArgs),
     /// Print what a scene contains and what it uses.
     Info {
         scene: PathBuf,
@@ -59,6 +62,7 @@ pub fn main() -> ExitCode {
         Command::Render(a) => render::run(a),
         Command::Serve(a) => serve::run(a),
         Command::Work(a) => work::run(a),
+        Command::Converge(a) => converge::run(a),
         Command::Info {
             scene,
             camera,

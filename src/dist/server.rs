@@ -61,6 +61,11 @@ pub struct ServeOptions<'a> {
 }
 
 impl<'a> ServeOptions<'a> {
+    /// One pass of all samples, starting with the first worker, reporting nothing.
+    pub fn quiet() -> Self {
+        ServeOptions::plain(&|_, _| {})
+    }
+
     /// One pass of all samples, starting with the first worker, reporting to `progress`.
     pub fn plain(progress: &'a dyn Fn(u64, f64)) -> Self {
         ServeOptions {

@@ -1,0 +1,161 @@
+//! `distray converge`: a convergence study of a scene, error against run time, as CSV and
+//! optionally an SVG plot.
+use super::job::parse_size;
+use crate::dist::launch;
+use crate::image::read_image;
+use crate::render::Settings;
+use crate::render::convergence::{ConvergenceRow, Study, log_log_slope, means, study};
+use crate::render::plot::write_convergence_svg;
+use crate::scene::desc::IntegratorKind;
+use crate::scene::{Camera, load_scene};
+use anyhow::{Context, Result, bail};
+use std::path::PathBuf;
+
+/// The seed offset of a `--reference-spp` render: far from the study's own seeds.
+pub const REFERENCE_SEED_OFFSET: u64 = 1_000_003;
+
+#[derive(clap::Args, Debug)]
+pub struct ConvergeArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Camera file, relative to the working directory.
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+    /// The reference image (same size as the renders).
+    #[arg(
+        long,
+        conflicts_with = "reference_spp",
+        required_unless_present = "reference_spp"
+    )]
+    pub reference: Option<PathBuf>,
+    /// Render the reference first, at this many samples per pixel, with seed + 1000003.
+    #[arg(long)]
+    pub reference_spp: Option<u32>,
+    /// Sample counts, comma-separated: 1,2,4,8.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub spp: Vec<u32>,
+    /// Renders per sample count, with seeds seed, seed + 1, ...
+    #[arg(long, default_value_t = 1)]
+    pub repeats: u32,
+    #[arg(long, value_enum)]
+    pub integrator: Option<IntegratorKind>,
+    #[arg(long)]
+    pub max_depth: Option<u32>,
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Render threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// The CSV, one row per render: spp,seconds,rmse,rel_mse,est_rel_mse,integrator,seed.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// An SVG plot of relMSE against seconds on log-log axes.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+pub fn run(a: ConvergeArgs) -> Result<()> {
+    if a.spp.is_empty() || a.spp.contains(&0) {
+        bail!("--spp needs sample counts of at least 1, e.g. 1,2,4,8");
+    }
+    if a.repeats == 0 {
+        bail!("--repeats must be at least 1");
+    }
+    let threads = super::job::threads_flag(a.threads)?.unwrap_or_else(launch::all_cores);
+    let loaded = load_scene(&a.scene, a.camera.as_deref())?;
+    let mut s = Settings::from_scene(&loaded.defaults);
+    if let Some((w, h)) = a.size {
+        (s.width, s.height) = (w, h);
+    }
+    if let Some(v) = a.integrator {
+        s.integrator = v;
+    }
+    if let Some(v) = a.max_depth {
+        s.max_depth = v;
+    }
+    if let Some(v) = a.seed {
+        s.seed = v;
+    }
+    s.validate().map_err(anyhow::Error::msg)?;
+    let camera = Camera::new(&loaded.camera, s.width, s.height)
+        .map_err(|m| anyhow::anyhow!("{}: {m}", loaded.camera_path.display()))?;
+    let reference = match (&a.reference, a.reference_spp) {
+        (Some(path), _) => {
+            let r = read_image(path)?;
+            if (r.width, r.height) != (s.width, s.height) {
+                bail!(
+                    "{}: the reference is {}x{} but the renders are {}x{}",
+                    path.display(),
+                    r.width,
+                    r.height,
+                    s.width,
+                    s.height
+                );
+            }
+            r
+        }
+        (None, Some(spp)) => {
+            let mut rs = s;
+            rs.spp = spp;
+            rs.seed = s.seed.wrapping_add(REFERENCE_SEED_OFFSET);
+            rs.validate().map_err(anyhow::Error::msg)?;
+            eprintln!("distray: rendering the reference at {spp} spp");
+            let (film, _) = crate::dist::render_local_workers(
+                &loaded.scene,
+                &camera,
+                &rs,
+                &[threads],
+                &crate::dist::ServeOptions::quiet(),
+            )?;
+            film.image(spp)
+        }
+        (None, None) => bail!("give --reference or --reference-spp"),
+    };
+    let mut csv = String::from(ConvergenceRow::CSV_HEADER);
+    csv.push('\n');
+    let rows = study(
+        &loaded.scene,
+        &camera,
+        &s,
+        &Study {
+            spps: a.spp.clone(),
+            repeats: a.repeats,
+            threads,
+        },
+        &reference,
+        &mut |r| {
+            eprintln!(
+                "distray: {} spp (seed {}): {:.3} s, relMSE {:.3e}, est. {:.3e}",
+                r.spp, r.seed, r.seconds, r.rel_mse, r.est_rel_mse
+            );
+        },
+    )
+    .map_err(anyhow::Error::msg)?;
+    for r in &rows {
+        csv += &r.csv();
+        csv.push('\n');
+    }
+    std::fs::write(&a.output, csv)
+        .with_context(|| format!("{}: cannot write the CSV", a.output.display()))?;
+    let m = means(&rows);
+    let slope = log_log_slope(&m.iter().map(|x| (x.seconds, x.rel_mse)).collect::<Vec<_>>());
+    if let Some(k) = slope {
+        eprintln!("distray: fitted slope of log relMSE against log seconds: {k:.3} (ideal -1)");
+    }
+    if let Some(p) = &a.plot {
+        let title = format!(
+            "{} ({}, {}x{}){}",
+            a.scene
+                .file_stem()
+                .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+            s.integrator.name(),
+            s.width,
+            s.height,
+            slope.map_or_else(String::new, |k| format!(": slope {k:.2}"))
+        );
+        write_convergence_svg(p, &title, &m).map_err(anyhow::Error::msg)?;
+    }
+    Ok(())
+}
