@@ -3,6 +3,8 @@
 //! Area lights are emissive shapes (quads, spheres, meshes) sampled uniformly by area. Each
 //! light carries a sample count used by the Whitted integrator, which stratifies its samples.
 pub mod area;
+#[cfg(test)]
+mod area_chi2;
 pub mod distribution;
 pub mod point;
 
