@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Regenerates the convergence studies of docs/accuracy.md: error against run time, one
+# `distray converge` per study, CSVs and SVG plots in docs/accuracy/, and the fitted slopes
+# in docs/accuracy/slopes.txt.
+#
+# 1. cornell-path: the Cornell box, path tracer, 128x128, 4..256 spp x 2 seeds, against its
+#    own 4096-spp reference (another seed).
+# 2. bump_sphere-whitted: a seed scene with the Whitted integrator, 64x48, 1, 4, 16, 64 spp
+#    (square counts: full strata) x 2 seeds, against a 1024-spp reference.
+# 3. cube_area-path: a seed scene with the path tracer, 64x48, 4..128 spp x 2 seeds, against
+#    a 2048-spp reference.
+# 4. cornell-depth2-{path,whitted}: both integrators on a scene where they estimate the same
+#    image (the diffuse Cornell box at max_depth 2: direct light only), 64x64, against one
+#    shared 8192-spp path-traced reference.
+#
+# Usage: scripts/accuracy.sh        (about two minutes on 2 cores)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+cargo build --release -q
+BIN=target/release/distray
+OUT=docs/accuracy
+mkdir -p "$OUT"
+: >"$OUT/slopes.txt"
+
+study() { # name, scene, then converge flags
+  local name=$1 scene=$2
+  shift 2
+  "$BIN" converge "$scene" "$@" -o "$OUT/$name.csv" --plot "$OUT/$name.svg" 2>"$OUT/$name.log"
+  echo "$name: $(grep -o 'slope of log relMSE against log seconds: [-0-9.]*' "$OUT/$name.log" | awk '{print $NF}')" |
+    tee -a "$OUT/slopes.txt"
+}
+
+study cornell-path scenes/cornell.toml --size 128x128 --reference-spp 4096 \
+  --spp 4,8,16,32,64,128,256 --repeats 2
+study bump_sphere-whitted scenes/bump_sphere.toml --size 64x48 --reference-spp 1024 \
+  --spp 1,4,16,64 --repeats 2
+study cube_area-path scenes/cube_area.toml --integrator path --size 64x48 --reference-spp 2048 \
+  --spp 4,8,16,32,64,128 --repeats 2
+
+REF=$OUT/cornell-depth2-reference.exr
+"$BIN" render scenes/cornell.toml --size 64x64 --max-depth 2 --spp 8192 --seed 777 -o "$REF" --quiet 2>/dev/null
+for integrator in path whitted; do
+  study "cornell-depth2-$integrator" scenes/cornell.toml --size 64x64 --max-depth 2 \
+    --integrator "$integrator" --reference "$REF" --spp 1,4,16,64,256 --repeats 2
+done
+rm -f "$REF"
