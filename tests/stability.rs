@@ -28,7 +28,7 @@ fn distinct(pixels: &[[f32; 3]]) -> usize {
     v.len()
 }
 
-/// 7. Procedural noise at huge coordinates (a world frequency of 1e7, so lattice coordinates
+/// Case 7, procedural noise at huge coordinates (a world frequency of 1e7, so lattice coordinates
 /// up to 1e7): finite and not constant.
 #[test]
 fn noise_at_huge_coordinates_is_finite_and_varies() {
@@ -67,7 +67,7 @@ material = "m"
     }
 }
 
-/// 5. Singular lights: a point light 1e-6 above a plane, and a light of intensity 1e8 beside
+/// Case 5, singular lights: a point light 1e-6 above a plane, and a light of intensity 1e8 beside
 /// one of 1e-8. Finite everywhere; far from the near light the plane has the closed-form
 /// radiance ρ/π · I cos θ / r² of the bright light.
 #[test]
@@ -115,7 +115,7 @@ intensity = [1e-8, 1e-8, 1e-8]
     assert!((got / exact - 1.0).abs() < 0.01, "{got} against {exact}");
 }
 
-/// 4. Grazing: camera rays tangent to a sphere (its silhouette) and a plane lit at 89.99°.
+/// Case 4, grazing: camera rays tangent to a sphere (its silhouette) and a plane lit at 89.99°.
 #[test]
 fn grazing_rays_and_light_stay_finite() {
     let scene = r#"
