@@ -73,7 +73,8 @@ fn diffuse_plane_under_a_point_light_matches_the_closed_form() {
                             y as f32 + ((k / n) as f32 + 0.5) / n as f32,
                         );
                         let d = cam.direction(f);
-                        let ray = Ray::new(cam.position, d, f32::INFINITY);
+                        // The camera sits at render space's origin; the closed form is in world space.
+                        let ray = Ray::new(loaded.origin, d, f32::INFINITY);
                         let t = -ray.o.y / ray.d.y;
                         exact += if t > 0.0 {
                             plane_radiance(ray.at(t).into(), c)

@@ -84,9 +84,17 @@ fn a_thousand_bounce_mirror_corridor_needs_no_recursion() {
     assert_eq!(r2.rays, 1000);
 }
 
-/// The closest hit of the ray from `o` along `d`.
-fn cast(s: &distray::scene::Scene, o: Vec3, d: Vec3) -> Option<distray::scene::SurfaceHit> {
-    s.intersect(&Ray::new(o, d, f32::INFINITY))
+/// The closest hit of the ray from world point `o` along `d`, with its point in world space.
+fn cast(
+    loaded: &distray::scene::LoadedScene,
+    o: Vec3,
+    d: Vec3,
+) -> Option<distray::scene::SurfaceHit> {
+    let mut h = loaded
+        .scene
+        .intersect(&Ray::new(o - loaded.origin, d, f32::INFINITY))?;
+    h.p += loaded.origin;
+    Some(h)
 }
 
 fn mesh_scene(objects: &str) -> String {
@@ -140,7 +148,7 @@ transform = [{ translate = [0, 0, -2] }]
         (2, 1, 2)
     );
     assert_eq!((i.unique_triangles, i.instanced_triangles), (4, 6));
-    let s = &loaded.scene;
+    let s = &loaded;
     // The first instance: the square moved to x = -3, facing +z.
     let h = cast(s, Vec3::new(-3.5, 0.5, 5.0), Vec3::new(0.0, 0.0, -1.0)).unwrap();
     assert!((h.t - 5.0).abs() < 1e-5 && (h.ng - Vec3::Z).length() < 1e-6);
@@ -155,7 +163,7 @@ transform = [{ translate = [0, 0, -2] }]
     // The single-use mesh is baked in world space, at z = -2.
     let h = cast(s, Vec3::new(0.0, 0.0, 5.0), Vec3::new(0.0, 0.0, -1.0)).unwrap();
     assert!((h.t - 7.0).abs() < 1e-5);
-    assert_eq!(s.objects[h.object as usize].name, "mesh#2");
+    assert_eq!(s.scene.objects[h.object as usize].name, "mesh#2");
 }
 
 #[test]
@@ -181,7 +189,7 @@ transform = [{ matrix = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -10], [0, 0, 0, 1
 "#,
     );
     let loaded = load_scene(std::path::Path::new(&p), None).unwrap();
-    let s = &loaded.scene;
+    let s = &loaded;
     // The ellipsoid reaches x = ±2 at y = 5.
     let h = cast(s, Vec3::new(10.0, 5.0, 0.0), Vec3::new(-1.0, 0.0, 0.0)).unwrap();
     assert!((h.t - 8.0).abs() < 1e-5);
@@ -233,7 +241,7 @@ fn emission_is_one_sided_unless_asked() {
         let loaded = load_scene(&p, None).unwrap();
         let mut desc = loaded.camera;
         if from_below {
-            desc.position = [0.0, -5.0, 0.1];
+            desc.position = (Vec3::new(0.0, -5.0, 0.1) - loaded.origin).into();
         }
         let settings = distray::render::Settings::from_scene(&loaded.defaults);
         let cam = Camera::new(&desc, 4, 4).unwrap();
@@ -282,7 +290,7 @@ transform = [{ scale = [-1, 1, 1] }]
 "#,
     );
     let loaded = load_scene(std::path::Path::new(&p), None).unwrap();
-    let s = &loaded.scene;
+    let s = &loaded;
     for x in [-3.0, 0.0, 3.0] {
         let h = cast(s, Vec3::new(x + 0.2, 0.3, 5.0), Vec3::new(0.0, 0.0, -1.0)).unwrap();
         assert!((h.ng - Vec3::Z).length() < 1e-6, "x = {x}: {:?}", h.ng);

@@ -139,9 +139,15 @@ v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n\
 usemtl red\nf 1 2 4\nusemtl blue\nf 2 3 4\n";
 const TWO_PARTS_MTL: &str = "newmtl red\nKd 0.8 0.1 0.1\n\nnewmtl blue\nKd 0.1 0.1 0.8\n";
 
-fn albedo_at(scene: &distray::scene::Scene, o: Vec3) -> Vec3 {
+/// The albedo where the ray from world point `o` down the z axis hits.
+fn albedo_at(loaded: &distray::scene::LoadedScene, o: Vec3) -> Vec3 {
+    let scene = &loaded.scene;
     let hit = scene
-        .intersect(&Ray::new(o, Vec3::new(0.0, 0.0, -1.0), f32::INFINITY))
+        .intersect(&Ray::new(
+            o - loaded.origin,
+            Vec3::new(0.0, 0.0, -1.0),
+            f32::INFINITY,
+        ))
         .expect("the ray hits the square");
     match scene.material_at(&hit) {
         Material::Diffuse(d) => d.albedo,
@@ -186,13 +192,13 @@ intensity = [1, 1, 1]
     std::fs::write(dir.join("copy.obj"), TWO_PARTS_OBJ).unwrap();
     std::fs::write(dir.join("two parts.mtl"), TWO_PARTS_MTL).unwrap();
     let loaded = load_scene(&scene, None).unwrap_or_else(|e| panic!("{e}"));
-    let s = &loaded.scene;
-    assert_eq!(s.info.instances, 2);
+    let s = &loaded;
+    assert_eq!(s.scene.info.instances, 2);
     assert_eq!(
-        s.info.materials.len(),
+        s.scene.info.materials.len(),
         4,
         "two per file: {:?}",
-        s.info.materials
+        s.scene.info.materials
     );
     let red = Vec3::new(0.8, 0.1, 0.1);
     let blue = Vec3::new(0.1, 0.1, 0.8);

@@ -2,6 +2,10 @@
 //! samples, and the right answer where one is known.
 mod common;
 use common::*;
+use distray::image::RgbImage;
+use distray::render::Settings;
+use distray::render::error::error_against;
+use distray::scene::desc::IntegratorKind;
 
 /// Renders `scene` (with the camera) and checks what every case needs: no NaN or infinite
 /// sample discarded and every pixel finite. Returns the image.
@@ -159,4 +163,344 @@ intensity = [1e8, 1e8, 1e8]
         &camera([1.0, 1.0, 6.0], [1.0, 1.0, 0.0], 30.0),
     );
     assert!(distinct(&px) > 100);
+}
+
+/// A render's image, with its discarded-sample count checked (zero) and every pixel finite.
+fn checked_image(tag: &str, path: &std::path::Path, tweak: impl FnOnce(&mut Settings)) -> RgbImage {
+    let (_, s, film, stats) = render(path, 2, tweak);
+    assert_eq!(stats.dist.nan_samples, 0, "{tag}: discarded samples");
+    let image = film.image(s.spp);
+    assert!(
+        image
+            .pixels
+            .iter()
+            .flatten()
+            .all(|v| v.is_finite() && *v >= 0.0),
+        "{tag}: a pixel is not finite"
+    );
+    image
+}
+
+fn rel_mse(a: &RgbImage, b: &RgbImage) -> f64 {
+    error_against(a, b).unwrap().rel_mse
+}
+
+/// The Cornell box scene with every object's transform set to `ops` (TOML inline tables), and
+/// its camera moved alike (`scale` then `offset`).
+fn cornell_transformed(tag: &str, ops: &str, scale: f32, offset: f32) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(format!("{ROOT}/scenes/cornell.toml")).unwrap();
+    let text = text
+        .replace("camera = \"../cameras/cornell.toml\"\n", "")
+        .replace(
+            "file = \"assets/",
+            &format!("file = \"{ROOT}/scenes/assets/"),
+        )
+        .replace(
+            "[[objects]]\n",
+            &format!("[[objects]]\ntransform = [{ops}]\n"),
+        );
+    let p = |v: f32| v * scale + offset;
+    let cam = format!(
+        "position = [{}, {}, {}]\nlook_at = [{}, {}, {}]\nup = [0, 1, 0]\nfov = 39.3077\nfov_axis = \"smaller\"\n",
+        p(0.0),
+        p(0.0),
+        p(3.9),
+        p(0.0),
+        p(0.0),
+        p(0.0)
+    );
+    write_scene(tag, &text, &cam)
+}
+
+/// Case 1, scale: the Cornell box scaled by 1e-4 and 1e4, and translated by 1e5, with the
+/// camera alike, equals the unit-scale render within noise: its relMSE against a unit render
+/// is at most twice that between two unit renders with different seeds.
+#[test]
+fn cornell_box_at_extreme_scales_matches_unit_scale() {
+    let small = |s: &mut Settings| {
+        (s.width, s.height, s.spp) = (64, 64, 64);
+    };
+    let seeded = |seed: u64| {
+        move |s: &mut Settings| {
+            small(s);
+            s.seed = seed;
+        }
+    };
+    let unit = cornell_transformed("unit", "", 1.0, 0.0);
+    let a = checked_image("unit", &unit, seeded(1));
+    let b = checked_image("unit", &unit, seeded(2));
+    let noise = rel_mse(&b, &a);
+    assert!(noise > 0.0);
+    for (tag, ops, scale, offset) in [
+        ("1e-4", "{ scale = 1e-4 }", 1e-4, 0.0),
+        ("1e4", "{ scale = 1e4 }", 1e4, 0.0),
+        ("translated", "{ translate = [1e5, 1e5, 1e5] }", 1.0, 1e5),
+    ] {
+        let path = cornell_transformed(tag, ops, scale, offset);
+        let img = checked_image(tag, &path, seeded(3));
+        let e = rel_mse(&img, &a);
+        assert!(
+            e <= 2.0 * noise,
+            "{tag}: relMSE {e:.3e} against the unit render; two unit renders differ by {noise:.3e}"
+        );
+        // No light leaks: the ceiling's corners (top row) stay as dark as at unit scale.
+        let top = |im: &RgbImage| (0..64).map(|x| im.get(x, 0)[0] as f64).sum::<f64>();
+        assert!(
+            top(&img) < 1.5 * top(&a) + 1e-3,
+            "{tag}: the top row brightened"
+        );
+    }
+}
+
+/// Two parallel mirrors, 1 apart and `2 half` wide, a diffuse sphere between them under a point
+/// light, and a constant environment beyond their edges.
+fn mirror_corridor(reflectance: f32, half: f32) -> String {
+    let w = 2.0 * half;
+    format!(
+        r#"
+[render]
+width = 48
+height = 16
+spp = 4
+max_depth = 1000
+
+[environment]
+radiance = [1, 1, 1]
+
+[materials.mirror]
+type = "mirror"
+reflectance = [{reflectance}, {reflectance}, {reflectance}]
+
+[materials.white]
+type = "diffuse"
+albedo = [0.8, 0.8, 0.8]
+
+[[objects]]
+type = "quad"
+corner = [-{half}, -{half}, 0]
+edge_u = [{w}, 0, 0]
+edge_v = [0, {w}, 0]
+material = "mirror"
+
+[[objects]]
+type = "quad"
+corner = [-{half}, -{half}, 1]
+edge_u = [{w}, 0, 0]
+edge_v = [0, {w}, 0]
+material = "mirror"
+
+[[objects]]
+type = "sphere"
+center = [-3, 0, 0.5]
+radius = 0.3
+material = "white"
+
+[[lights]]
+type = "point"
+position = [-3, 1, 0.5]
+intensity = [2, 2, 2]
+"#
+    )
+}
+
+/// Case 2, depth: at max_depth 1000 both integrators terminate with finite images, and seen
+/// through n reflections the environment falls exactly as reflectanceⁿ (Whitted follows every
+/// mirror bounce deterministically). The camera looks down the corridor at a slant, so its
+/// rays bounce 330-1000 times before they leave it.
+#[test]
+fn mirror_corridor_at_depth_1000_falls_as_reflectance_to_the_n() {
+    let cam = camera([0.0, 0.0, 0.5], [1.0, 0.0, 0.5 + 1.0 / 1.3], 0.5);
+    // One sample per pixel, so that each pixel has one bounce count.
+    let whitted = |s: &mut Settings| {
+        s.integrator = IntegratorKind::Whitted;
+        s.spp = 1;
+    };
+    let path = |s: &mut Settings| s.integrator = IntegratorKind::Path;
+    let r = 0.995f32;
+    let lossy = write_scene("corridor", &mirror_corridor(r, 1000.0), &cam);
+    let perfect = write_scene("corridor1", &mirror_corridor(1.0, 1000.0), &cam);
+    let w = checked_image("whitted", &lossy, whitted);
+    let w1 = checked_image("whitted r=1", &perfect, whitted);
+    let mut bounces = Vec::new();
+    for (p, p1) in w.pixels.iter().zip(&w1.pixels) {
+        assert!(
+            (p1[0] - 1.0).abs() < 1e-4,
+            "a perfect corridor is lossless: {}",
+            p1[0]
+        );
+        let n = (p[0] as f64 / p1[0] as f64).ln() / (r as f64).ln();
+        bounces.push(n);
+    }
+    // f32 products of ~800 factors drift by ~1e-4 relative, 0.01 of a bounce.
+    let off = bounces
+        .iter()
+        .map(|n| (n - n.round()).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        off < 0.05,
+        "a pixel is {off} bounces from a whole power of the reflectance"
+    );
+    let max = bounces.iter().cloned().fold(0.0, f64::max);
+    let min = bounces.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(min > 100.0 && max < 1000.0, "bounces {min}..{max}");
+    // The path tracer terminates too. Its Russian roulette (from 5 segments, survival at most
+    // 0.95) almost never follows 750 bounces, so its energy is checked on a corridor 40 wide
+    // (about 15 bounces): the whole image's mean agrees with Whitted's within 4σ.
+    let (_, s, film, stats) = render(&lossy, 2, path);
+    assert_eq!(stats.dist.nan_samples, 0);
+    assert!(
+        film.image(s.spp)
+            .pixels
+            .iter()
+            .flatten()
+            .all(|v| v.is_finite())
+    );
+    let short = write_scene("corridor40", &mirror_corridor(r, 20.0), &cam);
+    let total = |integrator: IntegratorKind, spp: u32| {
+        let (_, s, film, stats) = render(&short, 2, |s| {
+            s.integrator = integrator;
+            s.spp = spp;
+        });
+        assert_eq!(stats.dist.nan_samples, 0);
+        (0..film.pixels.len()).fold((0.0, 0.0), |(m, v), i| {
+            let (mi, vi) = mean_and_var(&film, s.spp, i, 0);
+            (m + mi, v + vi)
+        })
+    };
+    let (wm, wv) = total(IntegratorKind::Whitted, 64);
+    let (pm, pv) = total(IntegratorKind::Path, 256);
+    let z = (pm - wm) / (pv + wv).sqrt();
+    assert!(z.abs() < 4.0, "path {pm} against Whitted {wm}: z = {z}");
+    // And it is reflectance^n: the same corridor with perfect mirrors is brighter by 1/r^n,
+    // with n about 15.
+    let (_, s, film, _) = render(
+        &write_scene("corridor40-1", &mirror_corridor(1.0, 20.0), &cam),
+        2,
+        |s| {
+            s.integrator = IntegratorKind::Whitted;
+            s.spp = 64;
+        },
+    );
+    let perfect: f64 = (0..film.pixels.len())
+        .map(|i| mean_and_var(&film, s.spp, i, 0).0)
+        .sum();
+    let n = (wm / perfect).ln() / (r as f64).ln();
+    assert!((10.0..20.0).contains(&n), "about 15 bounces, not {n}");
+}
+
+/// A scene of one mesh file `mesh` (written beside it as `name`) with `material`, under a
+/// point light, seen head-on; returns the scene path.
+fn mesh_scene(tag: &str, name: &str, mesh: &str, material: &str) -> std::path::PathBuf {
+    let scene = format!(
+        r#"
+[render]
+width = 32
+height = 32
+spp = 4
+integrator = "whitted"
+
+[textures.bricks]
+type = "image"
+file = "{ROOT}/scenes/assets/seed/bricks_normal.png"
+
+[materials.m]
+{material}
+
+[[objects]]
+type = "mesh"
+file = "{name}"
+material = "m"
+
+[[lights]]
+type = "point"
+position = [0.3, 0.2, 2]
+intensity = [3, 3, 3]
+"#
+    );
+    let path = write_scene(tag, &scene, &camera([0.0, 0.0, 2.0], [0.0; 3], 60.0));
+    std::fs::write(path.parent().unwrap().join(name), mesh).unwrap();
+    path
+}
+
+const DIFFUSE: &str = "type = \"diffuse\"\nalbedo = [0.6, 0.6, 0.6]";
+/// A unit square in z = 0 of two triangles.
+const SQUARE: &str = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n";
+
+/// Case 6, degenerate input: zero-area, collinear and NaN/Inf-vertex triangles are skipped with
+/// counted warnings, zero-length and NaN normals and zero-tangent UVs are repaired with counted
+/// warnings, and the rest renders exactly as the clean mesh does.
+#[test]
+fn degenerate_mesh_input_is_skipped_with_counted_warnings() {
+    let clean = checked_image(
+        "clean",
+        &mesh_scene("clean", "m.obj", SQUARE, DIFFUSE),
+        |_| {},
+    );
+    let broken = format!(
+        "{SQUARE}v 0 0 0\nv 0.5 0.5 0\nv 1 1 0\nv nan 0 0\nv 0 inf 0\nv 0 0 -1e39\n\
+         f 5 5 6\nf 5 6 7\nf 5 6 8\nf 5 6 9\nf 8 9 10\n"
+    );
+    let path = mesh_scene("broken", "m.obj", &broken, DIFFUSE);
+    let loaded = distray::scene::load_scene(&path, None).unwrap();
+    let file = path.parent().unwrap().join("m.obj");
+    assert_eq!(
+        loaded.warnings,
+        [
+            format!(
+                "{}: skipped 3 of 7 triangles: they use 3 vertices with a NaN or infinite position, the first is vertex 7 (line 10)",
+                file.display()
+            ),
+            format!(
+                "{}: skipped 2 zero-area (degenerate or collinear) triangles",
+                file.display()
+            ),
+        ]
+    );
+    assert_eq!(loaded.scene.info.skipped_triangles, 5);
+    assert_eq!(checked_image("broken", &path, |_| {}).pixels, clean.pixels);
+
+    // PLY normals: one zero-length, one NaN, both replaced by the face's normal (+z), which is
+    // what the others are.
+    let ply = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+               property float z\nproperty float nx\nproperty float ny\nproperty float nz\n\
+               element face 2\nproperty list uchar int vertex_indices\nend_header\n\
+               -1 -1 0 0 0 1\n1 -1 0 0 0 0\n1 1 0 nan 0 1\n-1 1 0 0 0 1\n3 0 1 2\n3 0 2 3\n";
+    let path = mesh_scene("normals", "m.ply", ply, DIFFUSE);
+    let loaded = distray::scene::load_scene(&path, None).unwrap();
+    assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
+    assert!(
+        loaded.warnings[0].ends_with(
+            "m.ply: replaced 2 zero-length, NaN or infinite vertex normals by the geometric normal"
+        ),
+        "{:?}",
+        loaded.warnings
+    );
+    assert_eq!(checked_image("normals", &path, |_| {}).pixels, clean.pixels);
+
+    // UVs that make no tangent under a normal map: the map's frame falls back to one built
+    // from the normal there, with a warning.
+    let uvs = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0.5 0.5\nvt 0.7 0.2\nvt 0.1 0.9\n\
+               f 1/1 2/1 3/1\nf 1/1 3/2 4/3\n";
+    let mapped = "type = \"diffuse\"\nalbedo = [0.6, 0.6, 0.6]\nnormal_map = \"bricks\"";
+    let path = mesh_scene("uvs", "m.obj", uvs, mapped);
+    let loaded = distray::scene::load_scene(&path, None).unwrap();
+    assert_eq!(loaded.warnings.len(), 1, "{:?}", loaded.warnings);
+    assert!(
+        loaded.warnings[0].ends_with(
+            "m.obj: 1 triangles have texture coordinates of zero area (no tangent): their normal map is applied in a frame built from the normal"
+        ),
+        "{:?}",
+        loaded.warnings
+    );
+    // Finite, and the other triangle still shows the bricks.
+    let img = checked_image("uvs", &path, |_| {});
+    assert!(distinct(&img.pixels) > 100);
+
+    // trimesh's nancolor.obj: its NaN is a vertex colour, which is ignored: no warning.
+    let text = std::fs::read_to_string(format!("{ROOT}/tests/data/models/nancolor.obj")).unwrap();
+    let path = mesh_scene("nancolor", "nancolor.obj", &text, DIFFUSE);
+    let loaded = distray::scene::load_scene(&path, None).unwrap();
+    assert!(loaded.warnings.is_empty(), "{:?}", loaded.warnings);
+    let img = checked_image("nancolor", &path, |_| {});
+    assert!(distinct(&img.pixels) > 50);
 }

@@ -65,6 +65,7 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
     }
     let threads = super::job::threads_flag(a.threads)?.unwrap_or_else(launch::all_cores);
     let loaded = load_scene(&a.scene, a.camera.as_deref())?;
+    loaded.print_warnings();
     let mut s = Settings::from_scene(&loaded.defaults);
     if let Some((w, h)) = a.size {
         (s.width, s.height) = (w, h);

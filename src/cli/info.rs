@@ -29,6 +29,7 @@ fn resident_bytes() -> u64 {
 pub fn run(scene: &Path, camera: Option<&Path>, json: bool) -> Result<()> {
     let start = std::time::Instant::now();
     let loaded = load_scene(scene, camera)?;
+    loaded.print_warnings();
     let load_seconds = start.elapsed().as_secs_f64();
     let resident = resident_bytes();
     let i = &loaded.scene.info;
@@ -52,8 +53,8 @@ pub fn run(scene: &Path, camera: Option<&Path>, json: bool) -> Result<()> {
         i.distinct_meshes, i.instanced_meshes, i.instances
     );
     println!(
-        "triangles:  {} stored, {} rendered (with instances)",
-        i.unique_triangles, i.instanced_triangles
+        "triangles:  {} stored, {} rendered (with instances), {} skipped (NaN or zero area)",
+        i.unique_triangles, i.instanced_triangles, i.skipped_triangles
     );
     println!("materials:  {}", i.materials.join(", "));
     println!(

@@ -105,6 +105,7 @@ impl Job {
         }
         let start = std::time::Instant::now();
         let loaded = load_scene(&args.scene, args.camera.as_deref())?;
+        loaded.print_warnings();
         let mut settings = Settings::from_scene(&loaded.defaults);
         if args.preview {
             settings.width = (settings.width / 4).max(1);
@@ -231,6 +232,7 @@ impl Job {
     pub fn finish(&self, film: &Film, report: &DistReport) -> Result<()> {
         let mut stats = RenderStats::new(&self.settings, report);
         stats.load_seconds = self.load_seconds;
+        stats.warnings = self.loaded.warnings.clone();
         stats.bvh_build_seconds = self.loaded.scene.info.bvh_build_seconds;
         let image = film.image(report.spp);
         if let (Some(r), Some(path)) = (&self.reference, &self.args.reference) {

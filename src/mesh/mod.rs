@@ -29,6 +29,9 @@ use std::path::{Path, PathBuf};
 pub mod mtl;
 mod obj;
 mod ply;
+mod repair;
+
+pub use repair::MeshRepairs;
 
 /// Triangle mesh data as read from a file, in the file's own coordinates.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -45,6 +48,8 @@ pub struct MeshData {
     pub triangles: Vec<[u32; 3]>,
     /// OBJ materials (`usemtl`), when the file names any.
     pub parts: Option<Box<MeshParts>>,
+    /// What the load repaired or skipped (NaN vertices, zero-area triangles, ...).
+    pub repairs: MeshRepairs,
 }
 
 /// An OBJ's material assignment: which `usemtl` name each triangle falls under.
@@ -405,6 +410,22 @@ fn finish(path: &Path, mut mesh: MeshData) -> Result<MeshData, MeshError> {
         });
     }
     validate(&mesh).map_err(|problem| MeshError::invalid(path, Location::file(), problem))?;
+    if !repair::repair(&mut mesh) {
+        // Every triangle used a non-finite vertex: refuse, naming the first.
+        let (at, vertex) = mesh
+            .repairs
+            .first_non_finite
+            .clone()
+            .unwrap_or((Location::file(), 0));
+        return Err(MeshError::invalid(
+            path,
+            at,
+            DataProblem::NonFinite {
+                attribute: Attribute::Position,
+                vertex,
+            },
+        ));
+    }
     let area = |t: &[u32; 3]| {
         let [a, b, c] = t.map(|i| mesh.positions[i as usize].as_dvec3());
         (b - a).cross(c - a)
@@ -451,16 +472,6 @@ fn validate(mesh: &MeshData) -> Result<(), DataProblem> {
             count: uvs.len(),
             expected: n,
         });
-    }
-    let non_finite = |attribute, vertex| Err(DataProblem::NonFinite { attribute, vertex });
-    if let Some(v) = mesh.positions.iter().position(|p| !p.is_finite()) {
-        return non_finite(Attribute::Position, v);
-    }
-    if let Some(v) = mesh.normals.iter().flatten().position(|p| !p.is_finite()) {
-        return non_finite(Attribute::Normal, v);
-    }
-    if let Some(v) = mesh.uvs.iter().flatten().position(|p| !p.is_finite()) {
-        return non_finite(Attribute::Uv, v);
     }
     if let Some(&bad) = mesh.triangles.iter().flatten().find(|&&i| i as usize >= n) {
         return Err(DataProblem::IndexOutOfRange {
@@ -509,6 +520,7 @@ mod tests {
     fn quad() -> MeshData {
         MeshData {
             parts: None,
+            repairs: Default::default(),
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
             normals: None,
             uvs: None,
@@ -650,24 +662,6 @@ mod tests {
             Err(DataProblem::AttributeCount {
                 attribute: Attribute::Uv,
                 ..
-            })
-        ));
-        let mut m = quad();
-        m.positions[3].y = f32::NAN;
-        assert_eq!(
-            validate(&m),
-            Err(DataProblem::NonFinite {
-                attribute: Attribute::Position,
-                vertex: 3
-            })
-        );
-        let mut m = quad();
-        m.normals = Some(vec![Vec3::Z, Vec3::Z, Vec3::splat(f32::INFINITY), Vec3::Z]);
-        assert!(matches!(
-            validate(&m),
-            Err(DataProblem::NonFinite {
-                attribute: Attribute::Normal,
-                vertex: 2
             })
         ));
         let mut m = quad();

@@ -11,7 +11,9 @@
 //!
 //! Choices, each tested below:
 //! - Vertex colours (`v x y z r g b`) are ignored and never parsed, so a NaN colour, as in
-//!   `nancolor.obj`, loads fine; a NaN (or infinite) *position* is an error naming its line.
+//!   `nancolor.obj`, loads fine. A NaN (or infinite) position, normal or UV is passed on to
+//!   the repair step ([`super::repair`]): triangles on a bad position are skipped and counted,
+//!   with the first bad line in the warning, and only a file with nothing left is refused.
 //! - `v x y z w` is divided by `w` (as tobj does); `w = 0` is an error.
 //! - `l` (polyline) and `p` (point) elements are not surfaces and are ignored: a file with
 //!   only those has no faces ([`MeshError::NoFaces`]).
@@ -30,7 +32,7 @@
 //!   0, or a reference to a vertex defined later) is an error naming the line.
 //! - Inline `#` comments are allowed; invalid UTF-8 is replaced (it can only matter in
 //!   names, which are unused).
-use super::{Attribute, DataProblem, IndexKind, Location, MeshData, MeshError, MeshParts, shown};
+use super::{DataProblem, IndexKind, Location, MeshData, MeshError, MeshParts, shown};
 use glam::{Vec2, Vec3};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -68,6 +70,7 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<MeshData, MeshError> {
         )
     })?;
     let mut mesh = merge(path, &models)?;
+    mesh.repairs.first_non_finite = scanned.first_non_finite;
     if !scanned.parts.names.is_empty() {
         if scanned.parts.of_triangle.len() != mesh.triangles.len() {
             return Err(MeshError::parse(
@@ -90,6 +93,8 @@ struct Scanned {
     faces: usize,
     /// `mtllib`, `usemtl` and the material of every triangle.
     parts: MeshParts,
+    /// The first `v` line with a NaN or infinite position, and its vertex number.
+    first_non_finite: Option<(Location, usize)>,
 }
 
 /// How many `v`, `vt`, `vn` lines there are (in the whole file, or so far).
@@ -144,6 +149,7 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
     let mut parts = MeshParts::default();
     // The current `usemtl`, as an index into `parts.names`.
     let mut current = MeshParts::UNTAGGED;
+    let mut first_non_finite = None;
     for (i, line) in text.lines().enumerate() {
         let line_no = i + 1;
         let content = strip_comment(line);
@@ -198,13 +204,11 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
                     }
                     _ => {} // 3 values, or 6+ with a colour, which is ignored
                 }
-                if !p.is_finite() {
-                    return Err(invalid(DataProblem::NonFinite {
-                        attribute: Attribute::Position,
-                        vertex: seen.v,
-                    }));
+                if !p.is_finite() && first_non_finite.is_none() {
+                    // Kept: the triangles that use it are skipped later, and counted.
+                    first_non_finite = Some((Location::line(line_no), seen.v));
                 }
-                if n == 4 {
+                if n == 4 || !p.is_finite() {
                     // f32 Display is the shortest string that parses back to the same value.
                     let _ = writeln!(out, "v {} {} {}", p.x, p.y, p.z);
                 } else {
@@ -217,13 +221,9 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
                     return Err(parse_err("a `vt` line needs at least 1 value".to_string()));
                 }
                 let v = if n >= 2 { vals[1] } else { "0" };
-                let uv = Vec2::new(number(vals[0])?, number(v)?);
-                if !uv.is_finite() {
-                    return Err(invalid(DataProblem::NonFinite {
-                        attribute: Attribute::Uv,
-                        vertex: seen.vt,
-                    }));
-                }
+                // Checked to be numbers; NaN or infinity is repaired later.
+                number(vals[0])?;
+                number(v)?;
                 push_line(&mut out, ["vt", vals[0], v]);
                 seen.vt += 1;
             }
@@ -231,12 +231,8 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
                 if n < 3 {
                     return Err(parse_err(format!("a `vn` line needs 3 values, found {n}")));
                 }
-                let normal = Vec3::new(number(vals[0])?, number(vals[1])?, number(vals[2])?);
-                if !normal.is_finite() {
-                    return Err(invalid(DataProblem::NonFinite {
-                        attribute: Attribute::Normal,
-                        vertex: seen.vn,
-                    }));
+                for w in &vals[..3] {
+                    number(w)?;
                 }
                 push_line(&mut out, ["vn", vals[0], vals[1], vals[2]]);
                 seen.vn += 1;
@@ -306,6 +302,7 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
         positions: seen.v,
         faces,
         parts,
+        first_non_finite,
     })
 }
 
@@ -388,6 +385,7 @@ fn merge(path: &Path, models: &[tobj::Model]) -> Result<MeshData, MeshError> {
         uvs: has_uvs.then(|| Vec::with_capacity(total)),
         triangles: Vec::with_capacity(meshes.iter().map(|m| m.indices.len() / 3).sum()),
         parts: None,
+        repairs: Default::default(),
     };
     for m in meshes {
         if m.indices.len() % 3 != 0 || m.positions.len() % 3 != 0 {
@@ -488,7 +486,22 @@ f -5/-4/-1 -6/-3/-1 -2/-2/-1 -1/-1/-1
     }
 
     #[test]
-    fn nan_position_is_an_error_naming_the_line() {
+    fn nan_position_skips_its_triangles_and_names_the_line() {
+        let m = load_str("v 0 0 0\nv 1 0 0\nv 1 1 0\nv nan 1 0\nf 1 2 3\nf 1 3 4\n").unwrap();
+        assert_eq!(m.triangles.len(), 1);
+        assert_eq!(m.repairs.dropped_triangles, 1);
+        let w = m.repairs.warnings(Path::new("q.obj"), 1, false);
+        assert_eq!(
+            w,
+            [
+                "q.obj: skipped 1 of 2 triangles: they use 1 vertices with a NaN or infinite position, the first is vertex 3 (line 4)"
+            ]
+        );
+    }
+
+    #[test]
+    fn nan_position_everywhere_is_an_error_naming_the_line() {
+        use crate::mesh::Attribute;
         let e = load_str("v 0 0 0\nv 1 0 0\n# c\nv nan 1 0\nf 1 2 3\n").unwrap_err();
         assert!(
             matches!(
@@ -526,13 +539,15 @@ f -5/-4/-1 -6/-3/-1 -2/-2/-1 -1/-1/-1
     }
 
     #[test]
-    fn nan_normal_and_uv_are_errors() {
-        let e = load_str("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn nan 0 1\nf 1//1 2//1 3//1\n")
-            .unwrap_err();
-        assert_eq!(line_of(&e), Some(5), "{e}");
-        assert!(e.to_string().contains("non-finite normal"), "{e}");
-        let e = load_str("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt inf 0\nf 1/1 2/1 3/1\n").unwrap_err();
-        assert_eq!(line_of(&e), Some(4), "{e}");
+    fn nan_normal_and_uv_are_repaired_and_counted() {
+        let m = load_str("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn nan 0 1\nf 1//1 2//2 3//1\n")
+            .unwrap();
+        assert_eq!(m.repairs.replaced_normals, 1);
+        assert_eq!(m.normals.unwrap()[1], Vec3::Z);
+        let m = load_str("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt inf 0\nvt 1 0\nf 1/1 2/2 3/2\n").unwrap();
+        assert_eq!(m.repairs.replaced_uvs, 1);
+        // Two UVs equal: the triangle's UVs span no area.
+        assert_eq!(m.repairs.zero_tangent_triangles, 1);
     }
 
     #[test]

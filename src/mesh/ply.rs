@@ -36,7 +36,7 @@
 //! binary record has a known minimum size, each ASCII value takes at least two bytes), so a
 //! header claiming 4 billion vertices in a 200-byte file fails at once; list lengths are
 //! checked against the bytes left too; the header is capped at 1 MiB.
-use super::{Attribute, DataProblem, IndexKind, Location, MeshData, MeshError};
+use super::{DataProblem, IndexKind, Location, MeshData, MeshError};
 use glam::{Vec2, Vec3};
 use std::io::{BufRead, BufReader, ErrorKind, Read};
 use std::path::Path;
@@ -88,6 +88,7 @@ pub(super) fn read<R: BufRead>(path: &Path, reader: R, len: u64) -> Result<MeshD
         uvs: layout.has_uvs.then(|| Vec::with_capacity(vertex_count)),
         triangles: Vec::with_capacity(face_count),
         parts: None,
+        repairs: Default::default(),
     };
     let last_needed = layout.vertex.max(layout.face).unwrap_or(0);
     let mut reader = Reader {
@@ -108,27 +109,17 @@ pub(super) fn read<R: BufRead>(path: &Path, reader: R, len: u64) -> Result<MeshD
             if Some(e) == layout.vertex {
                 let v = &reader.values;
                 let p = Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32);
-                let check = |ok: bool, attribute| {
-                    if ok {
-                        Ok(())
-                    } else {
-                        Err(invalid(DataProblem::NonFinite {
-                            attribute,
-                            vertex: i,
-                        }))
-                    }
-                };
-                check(p.is_finite(), Attribute::Position)?;
+                // Non-finite values are kept for the repair step, which skips (and
+                // counts) the triangles on a bad position.
+                if !p.is_finite() && mesh.repairs.first_non_finite.is_none() {
+                    mesh.repairs.first_non_finite = Some((place.location(&header), i));
+                }
                 mesh.positions.push(p);
                 if let Some(normals) = mesh.normals.as_mut() {
-                    let n = Vec3::new(v[3] as f32, v[4] as f32, v[5] as f32);
-                    check(n.is_finite(), Attribute::Normal)?;
-                    normals.push(n);
+                    normals.push(Vec3::new(v[3] as f32, v[4] as f32, v[5] as f32));
                 }
                 if let Some(uvs) = mesh.uvs.as_mut() {
-                    let uv = Vec2::new(v[6] as f32, v[7] as f32);
-                    check(uv.is_finite(), Attribute::Uv)?;
-                    uvs.push(uv);
+                    uvs.push(Vec2::new(v[6] as f32, v[7] as f32));
                 }
             } else if Some(e) == layout.face {
                 let idx = &reader.indices;
@@ -1119,43 +1110,56 @@ property ushort flags
     }
 
     #[test]
-    fn non_finite_values_are_errors() {
-        for (col, attribute) in [
-            (1, Attribute::Position),
-            (5, Attribute::Normal),
-            (9, Attribute::Uv),
-        ] {
-            for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+    fn non_finite_values_are_repaired_and_counted() {
+        let finish = |bytes: &[u8]| {
+            load_bytes(bytes).and_then(|m| super::super::finish(Path::new("test.ply"), m))
+        };
+        for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            for format in FORMATS {
+                // Vertex 2 is on three of the four faces: only [1, 0, 3]'s face is left.
                 let mut rows = tetra_rows();
-                rows[2][col] = V::F(x);
-                for format in FORMATS {
-                    let e = load_bytes(&encode(format, TETRA_HEADER, &rows)).unwrap_err();
-                    assert_eq!(
-                        problem(&e),
-                        Some(&DataProblem::NonFinite {
-                            attribute,
-                            vertex: 2
-                        }),
-                        "{format}: {e}"
-                    );
-                    assert_eq!(e.location().unwrap().element, Some(("vertex".into(), 2)));
-                    if format == "ascii" {
-                        assert_eq!(e.location().unwrap().line, Some(18 + 3));
-                    }
-                }
+                rows[2][1] = V::F(x);
+                let m = finish(&encode(format, TETRA_HEADER, &rows)).unwrap();
+                assert_eq!(m.triangles, vec![[0, 1, 3]], "{format}");
+                assert_eq!(m.repairs.dropped_triangles, 3);
+                assert_eq!(m.repairs.non_finite_positions, 1);
+                let (at, vertex) = m.repairs.first_non_finite.clone().unwrap();
+                assert_eq!((at.element, vertex), (Some(("vertex".into(), 2)), 2));
+                assert!(m.positions.iter().all(|p| p.is_finite()));
+                let w = m
+                    .repairs
+                    .warnings(Path::new("t.ply"), m.triangles.len(), false);
+                assert_eq!(w.len(), 1);
+                assert!(
+                    w[0].starts_with("t.ply: skipped 3 of 4 triangles: they use 1 vertices with a NaN or infinite position, the first is vertex 2 ("),
+                    "{w:?}"
+                );
+                // A bad normal is replaced by the geometric one, a bad UV by (0, 0).
+                let mut rows = tetra_rows();
+                rows[2][5] = V::F(x);
+                rows[1][9] = V::F(x);
+                let m = finish(&encode(format, TETRA_HEADER, &rows)).unwrap();
+                assert_eq!(m.triangles.len(), 4);
+                assert_eq!(m.repairs.replaced_normals, 1);
+                assert_eq!(m.repairs.replaced_uvs, 1);
+                let n = m.normals.as_ref().unwrap()[2];
+                assert!((n.length() - 1.0).abs() < 1e-6, "{n}");
+                assert_eq!(m.uvs.as_ref().unwrap()[1], Vec2::ZERO);
             }
         }
-        // A double too large for f32 is not finite once converted.
+        // Doubles too large for f32 on every vertex: nothing left, so refused, naming the
+        // first.
         let mut rows = tetra_rows();
         let header = TETRA_HEADER.replacen("float x", "double x", 1);
         for row in rows.iter_mut().take(4) {
             row[0] = V::D(1e300);
         }
-        let e = load_bytes(&encode("binary_big_endian", &header, &rows)).unwrap_err();
+        let e = finish(&encode("binary_big_endian", &header, &rows)).unwrap_err();
         assert!(
             matches!(problem(&e), Some(DataProblem::NonFinite { vertex: 0, .. })),
             "{e}"
         );
+        assert_eq!(e.location().unwrap().element, Some(("vertex".into(), 0)));
     }
 
     #[test]
@@ -1259,7 +1263,9 @@ property ushort flags
                     let at = (next() % bytes.len() as u64) as usize;
                     bytes[at] = next() as u8;
                 }
-                if let Ok(m) = load_bytes(&bytes) {
+                let loaded =
+                    load_bytes(&bytes).and_then(|m| super::super::finish(Path::new("test.ply"), m));
+                if let Ok(m) = loaded {
                     let n = m.positions.len();
                     assert!(m.triangles.iter().flatten().all(|&i| (i as usize) < n));
                     assert!(m.positions.iter().all(|p| p.is_finite()));
@@ -1364,7 +1370,9 @@ property ushort flags
         let text = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
                     property float z\nelement face 1\nproperty list uchar int vertex_indices\n\
                     end_header\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n";
-        let e = load_bytes(text.as_bytes()).unwrap_err();
+        let e = load_bytes(text.as_bytes())
+            .and_then(|m| super::super::finish(Path::new("test.ply"), m))
+            .unwrap_err();
         assert!(
             e.to_string()
                 .starts_with("test.ply:11: vertex 1: non-finite position"),

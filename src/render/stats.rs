@@ -28,6 +28,9 @@ pub struct RenderStats {
     /// per-worker figures (see [`DistReport`]), at the top level of the JSON.
     #[serde(flatten)]
     pub dist: DistReport,
+    /// The scene's load warnings (skipped triangles, repaired normals, ...), counted.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 impl RenderStats {
@@ -52,6 +55,7 @@ impl RenderStats {
             est_rel_mse: r.est_rel_mse,
             reference: None,
             dist: r.clone(),
+            warnings: Vec::new(),
         }
     }
 

@@ -22,13 +22,30 @@ mod palette;
 
 /// A scene ready to render, with its camera description and default settings.
 pub struct LoadedScene {
+    /// In render space: world space translated so that the camera sits at the origin.
     pub scene: Scene,
+    /// The camera, in render space (its position is the origin).
     pub camera: CameraDesc,
+    /// Where render space's origin is in world space: the camera's world position. Subtract
+    /// it from a world point to get the render-space point.
+    pub origin: Vec3,
     pub scene_path: PathBuf,
     pub camera_path: PathBuf,
     pub defaults: RenderDesc,
     /// Every file the render depends on: scene, camera and assets.
     pub files: Vec<PathBuf>,
+    /// What loading repaired or skipped, one counted line each (see
+    /// [`crate::mesh::MeshRepairs`]). The scene still renders.
+    pub warnings: Vec<String>,
+}
+
+impl LoadedScene {
+    /// Prints the load warnings to stderr, one `distray: warning:` line each.
+    pub fn print_warnings(&self) {
+        for w in &self.warnings {
+            eprintln!("distray: warning: {w}");
+        }
+    }
 }
 
 /// Loads a scene file and its camera (`camera` overrides the scene's default camera; a
@@ -46,19 +63,41 @@ pub fn load_scene(path: &Path, camera: Option<&Path>) -> Result<LoadedScene, Sce
             });
         }
     };
-    let cam = parse_camera(&camera_path)?;
-    let mut builder = Builder::new(&parsed);
+    let mut cam = parse_camera(&camera_path)?;
+    // Render space, as pbrt-v4's camera-world space: the world translated so that the camera
+    // is at the origin. Floats are densest near the origin, so a scene far from the world's
+    // origin (a Cornell box at 1e5) renders as it would at home; only the input coordinates
+    // carry their own rounding.
+    let origin = Vec3::from(cam.desc.position);
+    cam.desc.position = [0.0; 3];
+    cam.desc.look_at = to_render_space(Vec3::from(cam.desc.look_at), origin).into();
+    let mut builder = Builder::new(&parsed, origin);
     let scene = builder.build()?;
     let mut files = vec![path.to_path_buf(), camera_path.clone()];
     files.extend(builder.assets.iter().cloned());
     Ok(LoadedScene {
         scene,
         camera: cam.desc,
+        origin,
         scene_path: path.to_path_buf(),
         camera_path,
         defaults: builder.render_defaults(),
         files,
+        warnings: builder.warnings,
     })
+}
+
+/// `p - origin`, rounded once (computed in f64).
+fn to_render_space(p: Vec3, origin: Vec3) -> Vec3 {
+    (p.as_dvec3() - origin.as_dvec3()).as_vec3()
+}
+
+/// `xf` followed by the translation into render space, its translation rounded once.
+fn into_render_space(xf: Affine3A, origin: Vec3) -> Affine3A {
+    Affine3A {
+        matrix3: xf.matrix3,
+        translation: to_render_space(xf.translation.into(), origin).into(),
+    }
 }
 
 /// A loaded mesh file and the objects that use it.
@@ -69,7 +108,10 @@ struct MeshSlot {
 
 struct Builder<'a> {
     parsed: &'a Parsed<SceneDesc>,
+    /// Render space's origin in world space.
+    origin: Vec3,
     assets: Vec<PathBuf>,
+    warnings: Vec<String>,
     textures: TextureBuilder,
 }
 
@@ -78,11 +120,13 @@ fn rgb(a: [f32; 3]) -> Rgb {
 }
 
 impl<'a> Builder<'a> {
-    fn new(parsed: &'a Parsed<SceneDesc>) -> Self {
+    fn new(parsed: &'a Parsed<SceneDesc>, origin: Vec3) -> Self {
         Builder {
             parsed,
+            origin,
             assets: Vec::new(),
-            textures: TextureBuilder::default(),
+            warnings: Vec::new(),
+            textures: TextureBuilder::new(origin),
         }
     }
 
@@ -214,6 +258,13 @@ impl<'a> Builder<'a> {
             .collect();
         let (palette, object_materials) = self.palette(&object_meshes, &mut info)?;
         drop(object_meshes);
+        for (path, slot) in &slots {
+            let m = slot.data.as_ref().expect("loaded");
+            let r = &m.repairs;
+            info.skipped_triangles += r.dropped_triangles + r.degenerate_triangles;
+            self.warnings
+                .extend(r.warnings(path, m.triangles.len(), info.normal_maps > 0));
+        }
         self.assets.extend(self.textures.files.iter().cloned());
         let mut shared: BTreeMap<PathBuf, Arc<Mesh>> = BTreeMap::new();
 
@@ -237,6 +288,7 @@ impl<'a> Builder<'a> {
                 Some(ops) => compose(ops).map_err(|m| self.err(o, m))?,
                 None => Affine3A::IDENTITY,
             };
+            let xf = into_render_space(xf, self.origin);
             self.check_keys(o)?;
             let emission = od.emission.map(rgb);
             if let Some(e) = emission
@@ -473,7 +525,7 @@ impl<'a> Builder<'a> {
                 ));
             }
             lights.push(Light::Point(PointLight {
-                position: Vec3::from(ld.position),
+                position: to_render_space(Vec3::from(ld.position), self.origin),
                 intensity,
             }));
             info.point_lights += 1;

@@ -32,6 +32,8 @@ pub struct SceneInfo {
     pub unique_triangles: usize,
     /// Triangles as rendered, counting every instance.
     pub instanced_triangles: usize,
+    /// Mesh triangles left out: on a NaN or infinite vertex, or of zero area.
+    pub skipped_triangles: usize,
     pub materials: Vec<String>,
     /// Textures some material uses, as `name (kind)`.
     pub textures: Vec<String>,

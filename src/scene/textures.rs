@@ -20,9 +20,19 @@ pub struct TextureBuilder {
     perlins: BTreeMap<u64, Arc<Perlin>>,
     /// Image files loaded, in order: assets of the scene.
     pub files: Vec<PathBuf>,
+    /// Render space's origin in world space, for the noise textures.
+    pub origin: glam::Vec3,
 }
 
 impl TextureBuilder {
+    /// A builder for a scene whose render space starts at world point `origin`.
+    pub fn new(origin: glam::Vec3) -> Self {
+        TextureBuilder {
+            origin,
+            ..Self::default()
+        }
+    }
+
     /// An image texture of the file at `path`, decoded once whoever asks for it.
     pub fn image_file(
         &mut self,
@@ -138,6 +148,7 @@ impl TextureBuilder {
             },
             TextureKind::Turbulence => Texture::Turbulence {
                 perlin: perlin(d.seed),
+                origin: self.origin,
                 scale: positive("scale", d.scale, 1.0)?,
                 octaves,
                 low: colour("low", d.low, 0.0)?,
@@ -145,6 +156,7 @@ impl TextureBuilder {
             },
             TextureKind::Marble => Texture::Marble {
                 perlin: perlin(d.seed),
+                origin: self.origin,
                 scale: positive("scale", d.scale, 1.0)?,
                 frequency: positive("frequency", d.frequency, 1.0)?,
                 amplitude: positive("amplitude", d.amplitude, 5.0)?,

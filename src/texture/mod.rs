@@ -33,6 +33,8 @@ pub enum Texture {
     /// `low + (high - low) · turbulence(scale · p)`, clamped to [0, 1].
     Turbulence {
         perlin: Arc<Perlin>,
+        /// The world position of render space's origin: noise is a function of world space.
+        origin: Vec3,
         scale: f32,
         octaves: u32,
         low: Rgb,
@@ -41,6 +43,7 @@ pub enum Texture {
     /// `low + (high - low) · marble(scale · p)`.
     Marble {
         perlin: Arc<Perlin>,
+        origin: Vec3,
         scale: f32,
         frequency: f32,
         amplitude: f32,
@@ -51,7 +54,8 @@ pub enum Texture {
 }
 
 impl Texture {
-    /// The colour at surface coordinates `uv` and world point `p`; always finite, in [0, 1].
+    /// The colour at surface coordinates `uv` and render-space point `p`; always finite, in
+    /// [0, 1].
     pub fn eval(&self, uv: Vec2, p: Vec3) -> Rgb {
         let c = match self {
             Texture::Image {
@@ -67,16 +71,20 @@ impl Texture {
             }
             Texture::Turbulence {
                 perlin,
+                origin,
                 scale,
                 octaves,
                 low,
                 high,
             } => low.lerp(
                 *high,
-                perlin.turbulence(p * *scale, *octaves).clamp(0.0, 1.0),
+                perlin
+                    .turbulence((p + *origin) * *scale, *octaves)
+                    .clamp(0.0, 1.0),
             ),
             Texture::Marble {
                 perlin,
+                origin,
                 scale,
                 frequency,
                 amplitude,
@@ -85,7 +93,7 @@ impl Texture {
                 high,
             } => low.lerp(
                 *high,
-                perlin.marble(p * *scale, *frequency, *octaves, *amplitude),
+                perlin.marble((p + *origin) * *scale, *frequency, *octaves, *amplitude),
             ),
         };
         if c.is_finite() {
@@ -133,6 +141,7 @@ mod tests {
         let high = Rgb::new(0.9, 0.8, 0.7);
         let turb = Texture::Turbulence {
             perlin: perlin.clone(),
+            origin: Vec3::new(1e5, 0.0, -3.0),
             scale: 3.0,
             octaves: 6,
             low,
@@ -140,6 +149,7 @@ mod tests {
         };
         let marble = Texture::Marble {
             perlin,
+            origin: Vec3::ZERO,
             scale: 1.0,
             frequency: 4.0,
             amplitude: 5.0,
