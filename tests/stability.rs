@@ -504,3 +504,423 @@ fn degenerate_mesh_input_is_skipped_with_counted_warnings() {
     let img = checked_image("nancolor", &path, |_| {});
     assert!(distinct(&img.pixels) > 50);
 }
+
+/// The whole image's sum of pixel means in channel 0, and its variance.
+fn image_total(film: &distray::render::Film, spp: u32) -> (f64, f64) {
+    (0..film.pixels.len()).fold((0.0, 0.0), |(m, v), i| {
+        let (mi, vi) = mean_and_var(film, spp, i, 0);
+        (m + mi, v + vi)
+    })
+}
+
+/// `objects` in a constant environment of radiance 0.5, path traced to depth 200.
+fn furnace(objects: &str) -> String {
+    format!(
+        r#"
+[render]
+width = 16
+height = 16
+spp = 64
+max_depth = 200
+
+[environment]
+radiance = [0.5, 0.5, 0.5]
+
+{objects}
+"#
+    )
+}
+
+/// Asserts that every pixel of a lossless furnace scene is the environment's 0.5: the image
+/// mean within 4σ, and each Whitted pixel within 1% (its branches below 1e-3 are dropped).
+fn assert_invisible(tag: &str, scene: &str, cam: &str) {
+    let path = write_scene(tag, scene, cam);
+    let (_, s, film, stats) = render(&path, 2, |_| {});
+    assert_eq!(stats.dist.nan_samples, 0, "{tag}");
+    let (sum, var) = image_total(&film, s.spp);
+    let n = film.pixels.len() as f64;
+    let (mean, sigma) = (sum / n, var.sqrt() / n);
+    assert!(
+        (mean - 0.5).abs() < 4.0 * sigma + 1e-4,
+        "{tag} path: {mean} ± {sigma}"
+    );
+    let img = checked_image(tag, &path, |s| s.integrator = IntegratorKind::Whitted);
+    for p in img.pixels {
+        assert!((p[0] - 0.5).abs() < 0.005, "{tag} whitted: {p:?}");
+    }
+}
+
+/// Case 3, dielectrics: a lossless sphere of IOR 1.0001, 1.5 and 2.42 and a glass slab
+/// 1e-5 thick are invisible in a furnace (every pixel the environment, whatever the number of
+/// internal reflections), and a sphere of IOR 1.0 vanishes from a lit scene.
+#[test]
+fn dielectrics_conserve_energy_at_extreme_indices_and_thickness() {
+    let cam = camera([0.0, 0.0, 4.0], [0.0; 3], 25.0);
+    for ior in [1.0001, 1.5, 2.42] {
+        let glass = format!(
+            "[materials.glass]\ntype = \"dielectric\"\nior = {ior}\n\n\
+             [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"glass\"\n"
+        );
+        assert_invisible(&format!("ior {ior}"), &furnace(&glass), &cam);
+    }
+    // A slab 1e-5 thick (two facing quads), seen at 30°, in a scene of size 1.
+    let slab = "[materials.glass]\ntype = \"dielectric\"\nior = 1.5\n\n\
+                [[objects]]\ntype = \"quad\"\ncorner = [-1, -1, 0.00001]\nedge_u = [2, 0, 0]\n\
+                edge_v = [0, 2, 0]\nmaterial = \"glass\"\n\n\
+                [[objects]]\ntype = \"quad\"\ncorner = [-1, -1, 0]\nedge_u = [0, 2, 0]\n\
+                edge_v = [2, 0, 0]\nmaterial = \"glass\"\n";
+    assert_invisible(
+        "slab",
+        &furnace(slab),
+        &camera([0.0, 2.0, 3.464], [0.0; 3], 20.0),
+    );
+
+    // IOR 1.0 changes nothing: a lit floor with and without the sphere agree block by block.
+    let lit = |with_sphere: bool| {
+        let sphere = if with_sphere {
+            "[[objects]]\ntype = \"sphere\"\ncenter = [0, 0.6, 0]\nradius = 0.5\nmaterial = \"air\"\n"
+        } else {
+            ""
+        };
+        format!(
+            r#"
+[render]
+width = 32
+height = 32
+spp = 256
+max_depth = 8
+
+[materials.air]
+type = "dielectric"
+ior = 1.0
+
+[materials.white]
+type = "diffuse"
+albedo = [0.7, 0.7, 0.7]
+
+[[objects]]
+type = "plane"
+normal = [0, 1, 0]
+material = "white"
+
+[[objects]]
+type = "quad"
+corner = [-0.5, 2, -0.5]
+edge_u = [1, 0, 0]
+edge_v = [0, 0, 1]
+material = "white"
+emission = [4, 4, 4]
+
+{sphere}
+"#
+        )
+    };
+    let cam = camera([0.0, 1.0, 3.0], [0.0, 0.3, 0.0], 50.0);
+    let with = write_scene("air", &lit(true), &cam);
+    let without = write_scene("noair", &lit(false), &cam);
+    let (_, s, a, sa) = render(&with, 2, |_| {});
+    let (_, _, b, _) = render(&without, 2, |s| s.seed = 9);
+    assert_eq!(sa.dist.nan_samples, 0);
+    let ((worst, ..), z2) = block_agreement(
+        s.width,
+        s.height,
+        4,
+        |i, c| mean_and_var(&a, s.spp, i, c),
+        |i, c| mean_and_var(&b, s.spp, i, c),
+    );
+    assert!(
+        worst.abs() < 5.0 && z2 < 2.0,
+        "worst z {worst}, mean z² {z2}"
+    );
+}
+
+/// A right prism of glass: its hypotenuse face in z = 0 facing +z, its apex edge at z = -1.
+/// Light entering the hypotenuse head-on meets each leg at 45°.
+const PRISM: &str = "v -1 -1 0\nv 1 -1 0\nv 0 -1 -1\nv -1 1 0\nv 1 1 0\nv 0 1 -1\n\
+                     f 1 2 5 4\nf 2 3 6 5\nf 3 1 4 6\nf 1 3 2\nf 4 5 6\n";
+
+/// Case 3, total internal reflection: through a glass prism's hypotenuse, an emitter behind it
+/// is hidden by two total internal reflections at 45° (past the critical angle, 41.8°, of IOR
+/// 1.5), and seen at IOR 1.0. And a light through 50 stacked panes.
+#[test]
+fn total_internal_reflection_and_fifty_panes() {
+    let scene = |ior: f32| {
+        format!(
+            r#"
+[render]
+width = 16
+height = 16
+spp = 16
+integrator = "whitted"
+max_depth = 50
+
+[materials.glass]
+type = "dielectric"
+ior = {ior}
+
+[materials.black]
+type = "diffuse"
+albedo = [0, 0, 0]
+
+[[objects]]
+type = "mesh"
+file = "prism.obj"
+material = "glass"
+
+[[objects]]
+type = "quad"
+corner = [-5, -5, -3]
+edge_u = [10, 0, 0]
+edge_v = [0, 10, 0]
+material = "black"
+emission = [1, 1, 1]
+"#
+        )
+    };
+    let cam = camera([0.0, 0.0, 5.0], [0.0; 3], 4.0);
+    let centre = |ior: f32| {
+        let path = write_scene("prism", &scene(ior), &cam);
+        std::fs::write(path.parent().unwrap().join("prism.obj"), PRISM).unwrap();
+        let img = checked_image("prism", &path, |_| {});
+        // The central 8×8 pixels look through the hypotenuse, away from the apex edge.
+        let mut sum = 0.0;
+        for y in 4..12 {
+            for x in [2, 3, 4, 5, 10, 11, 12, 13] {
+                sum += img.get(x, y)[0] as f64;
+            }
+        }
+        sum / 64.0
+    };
+    let open = centre(1.0);
+    let tir = centre(1.5);
+    assert!((open - 1.0).abs() < 1e-3, "IOR 1.0 hides nothing: {open}");
+    assert!(tir < 1e-3, "total internal reflection leaks {tir}");
+
+    // 50 panes 0.01 thick, 0.02 apart, between the camera and an emitter of radiance 1. Each
+    // face transmits 0.96 head-on. Summed over all interreflections the stack transmits
+    // (1 − R) / (1 + (2m − 1) R) = 0.1935 (Stokes, m = 50 plates, R = 0.04); the path tracer
+    // must find that. Whitted drops branches whose weight falls below 1e-3, which a twice
+    // reflected branch does within a few panes, so it gives little more than the direct term
+    // 0.96^100 = 0.0169.
+    let mut panes = String::new();
+    for i in 0..50 {
+        let z = -(i as f32) * 0.02;
+        panes += &format!(
+            "[[objects]]\ntype = \"quad\"\ncorner = [-1, -1, {z}]\nedge_u = [2, 0, 0]\nedge_v = [0, 2, 0]\nmaterial = \"glass\"\n\n\
+             [[objects]]\ntype = \"quad\"\ncorner = [-1, -1, {}]\nedge_u = [0, 2, 0]\nedge_v = [2, 0, 0]\nmaterial = \"glass\"\n\n",
+            z - 0.01
+        );
+    }
+    let scene = format!(
+        r#"
+[render]
+width = 4
+height = 4
+spp = 1
+integrator = "whitted"
+max_depth = 1000
+
+[materials.glass]
+type = "dielectric"
+ior = 1.5
+
+[materials.black]
+type = "diffuse"
+albedo = [0, 0, 0]
+
+{panes}
+[[objects]]
+type = "quad"
+corner = [-5, -5, -3]
+edge_u = [10, 0, 0]
+edge_v = [0, 10, 0]
+material = "black"
+emission = [1, 1, 1]
+"#
+    );
+    let path = write_scene("panes", &scene, &camera([0.0, 0.0, 2.0], [0.0; 3], 2.0));
+    let img = checked_image("panes", &path, |_| {});
+    let direct = 0.96f64.powi(100);
+    for p in img.pixels {
+        let v = p[0] as f64;
+        assert!(
+            v > direct * 0.999 && v < 0.1935,
+            "{v}: not in [{direct}, 0.1935]"
+        );
+    }
+    let (_, s, film, stats) = render(&path, 2, |s| {
+        s.integrator = IntegratorKind::Path;
+        s.spp = 1024;
+    });
+    assert_eq!(stats.dist.nan_samples, 0);
+    let (sum, var) = image_total(&film, s.spp);
+    let (mean, sigma) = (sum / 16.0, var.sqrt() / 16.0);
+    let stokes = 0.96 / (1.0 + 99.0 * 0.04);
+    assert!(
+        (mean - stokes).abs() < 4.0 * sigma,
+        "path: {mean} ± {sigma} against Stokes' {stokes}"
+    );
+}
+
+/// Case 4, grazing: a normal map whose normals lie in the surface (tilted a full 90°), and
+/// rough metal at roughness 1e-4 and 1.0. Finite everywhere; in a furnace the near-mirror
+/// metal shows its reflectance, and neither roughness creates energy.
+#[test]
+fn grazing_normal_maps_and_extreme_roughness_stay_finite() {
+    let dir = temp_dir("grazing-map");
+    // (255, 128, 128) decodes to the tangent-space normal (1, 0, 0): in the surface.
+    let map = dir.join("flat_out.png");
+    image::RgbImage::from_pixel(4, 4, image::Rgb([255, 128, 128]))
+        .save(&map)
+        .unwrap();
+    for integrator in ["path", "whitted"] {
+        let scene = format!(
+            r#"
+[render]
+width = 24
+height = 24
+spp = 16
+integrator = "{integrator}"
+
+[environment]
+radiance = [0.5, 0.5, 0.5]
+
+[textures.tilt]
+type = "image"
+file = "{}"
+
+[materials.m]
+type = "diffuse"
+albedo = [0.7, 0.7, 0.7]
+normal_map = "tilt"
+
+[[objects]]
+type = "quad"
+material = "m"
+
+[[lights]]
+type = "point"
+position = [0.5, 0.5, 1]
+intensity = [1, 1, 1]
+"#,
+            map.display()
+        );
+        let px = finite_render(
+            "grazing-map",
+            &scene,
+            &camera([0.3, 0.2, 2.0], [0.0; 3], 60.0),
+        );
+        assert!(px.iter().any(|p| p[0] > 0.0), "{integrator}: black");
+    }
+    for roughness in [1e-4f32, 1.0] {
+        let scene = format!(
+            r#"
+[render]
+width = 16
+height = 16
+spp = 256
+max_depth = 16
+
+[environment]
+radiance = [1, 1, 1]
+
+[materials.metal]
+type = "metal"
+reflectance = [0.9, 0.9, 0.9]
+roughness = {roughness}
+
+[[objects]]
+type = "sphere"
+radius = 1
+material = "metal"
+"#
+        );
+        let path = write_scene("metal", &scene, &camera([0.0, 0.0, 1.8], [0.0; 3], 40.0));
+        let (_, s, film, stats) = render(&path, 2, |_| {});
+        assert_eq!(stats.dist.nan_samples, 0);
+        let img = film.image(s.spp);
+        assert!(img.pixels.iter().flatten().all(|v| v.is_finite()));
+        let (sum, var) = image_total(&film, s.spp);
+        let n = film.pixels.len() as f64;
+        let (mean, sigma) = (sum / n, var.sqrt() / n);
+        // The camera sees only the sphere. A convex metal sphere under a furnace of 1
+        // reflects at most its reflectance 0.9. At roughness (GGX alpha) 1 single scattering
+        // loses much: the directional albedo head-on is 1 − ln 2 = 0.307 (the unit test
+        // `metal::white_furnace` checks it), somewhat more towards the rim.
+        assert!(
+            mean < 0.9 * (1.0 + 1e-4) + 4.0 * sigma,
+            "roughness {roughness}: {mean} ± {sigma}"
+        );
+        if roughness < 1e-3 {
+            assert!(
+                (mean - 0.9).abs() < 4.0 * sigma + 1e-3,
+                "near-mirror: {mean} ± {sigma}"
+            );
+        } else {
+            assert!(mean > 0.25, "roughness 1: {mean}");
+        }
+    }
+}
+
+/// Case 5, singular area lights: a square light standing on a floor (touching it along an
+/// edge, where the irradiance integrand diverges), and a light of 1000 samples per shading
+/// point for Whitted, which must agree with one sample at equal total work.
+#[test]
+fn area_light_touching_a_surface_and_a_thousand_samples() {
+    let scene = |samples: u32| {
+        format!(
+            r#"
+[render]
+width = 24
+height = 24
+spp = 16
+integrator = "whitted"
+
+[materials.white]
+type = "diffuse"
+albedo = [0.7, 0.7, 0.7]
+
+[[objects]]
+type = "plane"
+normal = [0, 1, 0]
+material = "white"
+
+# Facing +z, its lower edge on the floor.
+[[objects]]
+type = "quad"
+corner = [-0.5, 0, 0]
+edge_u = [1, 0, 0]
+edge_v = [0, 1, 0]
+material = "white"
+emission = [2, 2, 2]
+samples = {samples}
+"#
+        )
+    };
+    let cam = camera([0.0, 1.0, 2.0], [0.0, 0.0, 0.3], 60.0);
+    let one = write_scene("touch1", &scene(1), &cam);
+    let many = write_scene("touch1000", &scene(1000), &cam);
+    for integrator in [IntegratorKind::Path, IntegratorKind::Whitted] {
+        let img = checked_image("touching", &one, |s| s.integrator = integrator);
+        assert!(
+            img.pixels.iter().flatten().all(|v| *v < 1e3),
+            "no blow-up near the edge"
+        );
+    }
+    // 16 camera samples of 1000 light samples each against 1024 of one: the same image
+    // within noise, block by block.
+    let (_, s, a, stats) = render(&many, 2, |s| s.spp = 16);
+    assert_eq!(stats.dist.nan_samples, 0);
+    let (_, sb, b, _) = render(&one, 2, |s| s.spp = 1024);
+    let ((worst, ..), z2) = block_agreement(
+        s.width,
+        s.height,
+        4,
+        |i, c| mean_and_var(&a, s.spp, i, c),
+        |i, c| mean_and_var(&b, sb.spp, i, c),
+    );
+    assert!(
+        worst.abs() < 5.0 && z2 < 2.0,
+        "worst z {worst}, mean z² {z2}"
+    );
+}

@@ -1,6 +1,11 @@
 //! The unit path tracer: next-event estimation of every light, combined with BSDF sampling by
 //! multiple importance sampling (power heuristic) for area lights, and Russian roulette from
 //! depth 5. `max_depth` counts path segments as Mitsuba 3 does.
+//!
+//! Russian roulette keeps a path with probability min(1, max β·η²), where η² undoes the
+//! radiance scaling of refractions, as pbrt-v4 does. A lossless path (a mirror, clear glass)
+//! is therefore never culled: light through 50 glass panes takes some 150 segments, and
+//! Mitsuba's cap at 0.95 keeps only 0.95^145 ≈ 6e-4 of them, at weight 1700.
 use super::Counters;
 use super::direct::{emitted, sides_agree, unoccluded};
 use crate::geometry::Ray;
@@ -25,6 +30,8 @@ pub fn radiance(
 ) -> Rgb {
     let mut l = Rgb::ZERO;
     let mut beta = Rgb::ONE;
+    // The product of the η² of the refractions so far (see the module doc).
+    let mut eta_scale = 1.0f32;
     let mut depth = 0u32;
     let mut prev_pdf = 0.0f32;
     let mut prev_delta = true;
@@ -101,17 +108,20 @@ pub fn radiance(
             break;
         }
         beta *= bs.weight;
+        eta_scale *= bs.eta2;
         prev_pdf = bs.pdf;
         prev_delta = bs.delta;
         if beta.max_element() <= 0.0 {
             break;
         }
         if depth >= RR_DEPTH {
-            let q = beta.max_element().min(0.95);
-            if rng.uniform() >= q {
-                break;
+            let q = (beta.max_element() * eta_scale).min(1.0);
+            if q < 1.0 {
+                if rng.uniform() >= q {
+                    break;
+                }
+                beta /= q;
             }
-            beta /= q;
         }
         ray = Ray::new(
             spawn_origin(hit.p, hit.ng, wi_world),

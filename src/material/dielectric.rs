@@ -63,8 +63,8 @@ struct Lobes {
     /// (1 under total internal reflection).
     f: f32,
     reflected: Vec3,
-    /// The transmitted direction and its weight `tint / η²`; `None` under TIR.
-    refracted: Option<(Vec3, Rgb)>,
+    /// The transmitted direction, its weight `tint / η²` and `η²`; `None` under TIR.
+    refracted: Option<(Vec3, Rgb, f32)>,
 }
 
 impl Dielectric {
@@ -92,7 +92,10 @@ impl Dielectric {
         if wo.z == 0.0 {
             return None;
         }
-        let refracted = refract(wo, self.eta()).map(|(wt, eta)| (wt, self.tint / (eta * eta)));
+        let refracted = refract(wo, self.eta()).map(|(wt, eta)| {
+            let eta2 = eta * eta;
+            (wt, self.tint / eta2, eta2)
+        });
         let f = if refracted.is_some() {
             self.fresnel(wo)
         } else {
@@ -110,17 +113,19 @@ impl Dielectric {
         let l = self.lobes(wo)?;
         let pick_reflection = l.f >= 1.0 || (l.f > 0.0 && uc < l.f);
         match l.refracted {
-            Some((wi, weight)) if !pick_reflection => Some(BsdfSample {
+            Some((wi, weight, eta2)) if !pick_reflection => Some(BsdfSample {
                 wi,
                 weight,
                 pdf: 1.0 - l.f,
                 delta: true,
+                eta2,
             }),
             _ => Some(BsdfSample {
                 wi: l.reflected,
                 weight: Rgb::ONE,
                 pdf: l.f,
                 delta: true,
+                eta2: 1.0,
             }),
         }
     }
@@ -131,7 +136,7 @@ impl Dielectric {
         let mut b = Branches::new();
         if let Some(l) = self.lobes(wo) {
             b.push(l.reflected, Rgb::splat(l.f));
-            if let Some((wt, weight)) = l.refracted {
+            if let Some((wt, weight, _)) = l.refracted {
                 b.push(wt, weight * (1.0 - l.f));
             }
         }

@@ -64,6 +64,7 @@ impl Diffuse {
             weight: self.albedo,
             pdf,
             delta: false,
+            eta2: 1.0,
         })
     }
 }

@@ -126,6 +126,7 @@ impl Metal {
                 weight: fresnel::schlick(self.reflectance, wo.z.abs()),
                 pdf: 1.0,
                 delta: true,
+                eta2: 1.0,
             });
         };
         let flip = wo.z < 0.0;
@@ -142,6 +143,7 @@ impl Metal {
             weight: l.weight,
             pdf: l.pdf,
             delta: false,
+            eta2: 1.0,
         })
     }
 

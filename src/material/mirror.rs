@@ -34,6 +34,7 @@ impl Mirror {
             weight: self.reflectance,
             pdf: 1.0,
             delta: true,
+            eta2: 1.0,
         })
     }
 

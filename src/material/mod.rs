@@ -86,6 +86,10 @@ pub struct BsdfSample {
     pub pdf: f32,
     /// The direction comes from a Dirac delta lobe (`eval` / `pdf` would return zero).
     pub delta: bool,
+    /// `η²` for a refraction, whose weight carries the radiance scaling `1 / η²`; 1 for
+    /// everything else. Russian roulette multiplies it back, so that light crossing into
+    /// glass is not culled for a factor that crossing out again undoes (as pbrt-v4 does).
+    pub eta2: f32,
 }
 
 /// The deterministic specular continuations at a point (at most two), for Whitted

@@ -4,11 +4,22 @@
 //! Gems (2019), chapter 6: the origin is pushed along the geometric normal by a fixed number of
 //! float ulps of its own coordinates, with a small absolute offset near the origin where ulps
 //! vanish. The offset scales with the magnitude of the hit point, so there is no scene epsilon.
+//!
+//! The paper pushes by 256 ulps, sized for hit points computed as `o + t·d`. distray's hit
+//! points are rebuilt on the surface (barycentric interpolation, the quad's parametric point,
+//! the sphere's radius, the plane's projection), accurate to a few ulps, so 32 ulps keep an
+//! eightfold margin. 256 ulps pushed a refracted ray right through a glass slab 1e-5 thick
+//! 3.5 units from the camera (256 ulps of 3.5 are 6e-5); both are tested in
+//! `tests/stability.rs`.
 use glam::{IVec4, Vec3, Vec4};
 
 const ORIGIN: f32 = 1.0 / 32.0;
-const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-const INT_SCALE: f32 = 256.0;
+/// The absolute push below [`ORIGIN`]: the integer push's size at `ORIGIN` itself
+/// (`INT_SCALE` ulps of 2^-5), so the offset is continuous there; the paper's 2^-16 is
+/// 128 times that.
+const FLOAT_SCALE: f32 = INT_SCALE / (1u32 << 28) as f32;
+/// The push in ulps of each coordinate, times the normal's component (see the module doc).
+const INT_SCALE: f32 = 32.0;
 const MAGIC: f32 = 12_582_912.0;
 
 #[inline(always)]
