@@ -12,6 +12,7 @@
 # 4. cornell-depth2-{path,whitted}: both integrators on a scene where they estimate the same
 #    image (the diffuse Cornell box at max_depth 2: direct light only), 64x64, against one
 #    shared 8192-spp path-traced reference.
+# 5. analytic-*: three scenes of scenes/analytic/ against their closed-form images.
 #
 # Usage: scripts/accuracy.sh        (about two minutes on 2 cores)
 set -euo pipefail
@@ -44,3 +45,12 @@ for integrator in path whitted; do
     --integrator "$integrator" --reference "$REF" --spp 1,4,16,64,256 --repeats 2
 done
 rm -f "$REF"
+
+# 5. The analytic scenes against their exact images: no reference noise at all.
+study analytic-furnace-path scenes/analytic/furnace.toml --analytic --spp 1,4,16,64,256 --repeats 2
+study analytic-sphere_light-path scenes/analytic/sphere_light.toml --analytic \
+  --spp 1,4,16,64,256 --repeats 2
+study analytic-sphere_light-whitted scenes/analytic/sphere_light.toml --analytic \
+  --integrator whitted --spp 1,4,16,64,256 --repeats 2
+study analytic-interior_sphere-path scenes/analytic/interior_sphere.toml --analytic \
+  --spp 1,4,16,64,256 --repeats 2

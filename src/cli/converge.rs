@@ -24,13 +24,17 @@ pub struct ConvergeArgs {
     /// The reference image (same size as the renders).
     #[arg(
         long,
-        conflicts_with = "reference_spp",
-        required_unless_present = "reference_spp"
+        conflicts_with_all = ["reference_spp", "analytic"],
+        required_unless_present_any = ["reference_spp", "analytic"]
     )]
     pub reference: Option<PathBuf>,
     /// Render the reference first, at this many samples per pixel, with seed + 1000003.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "analytic")]
     pub reference_spp: Option<u32>,
+    /// The reference is the scene's closed form (scenes with an `[analytic]` table, as in
+    /// scenes/analytic/).
+    #[arg(long)]
+    pub analytic: bool,
     /// Sample counts, comma-separated: 1,2,4,8.
     #[arg(long, value_delimiter = ',', required = true)]
     pub spp: Vec<u32>,
@@ -83,6 +87,16 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
     let camera = Camera::new(&loaded.camera, s.width, s.height)
         .map_err(|m| anyhow::anyhow!("{}: {m}", loaded.camera_path.display()))?;
     let reference = match (&a.reference, a.reference_spp) {
+        _ if a.analytic => {
+            let case = loaded.analytic.ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: --analytic needs a scene with an [analytic] table (see scenes/analytic/)",
+                    a.scene.display()
+                )
+            })?;
+            crate::render::analytic::exact_image(&loaded.scene, case, &camera, &s)
+                .map_err(|m| anyhow::anyhow!("{}: {m}", a.scene.display()))?
+        }
         (Some(path), _) => {
             let r = read_image(path)?;
             if (r.width, r.height) != (s.width, s.height) {
@@ -112,7 +126,7 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
             )?;
             film.image(spp)
         }
-        (None, None) => bail!("give --reference or --reference-spp"),
+        (None, None) => bail!("give --reference, --reference-spp or --analytic"),
     };
     let mut csv = String::from(ConvergenceRow::CSV_HEADER);
     csv.push('\n');

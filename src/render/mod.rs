@@ -3,6 +3,7 @@
 //! [`tile::render_tile`] is the unit of work that every transport distributes: a rectangle of
 //! pixels and a range of sample indices. Each pixel's value is a pure function of (scene,
 //! camera, settings, seed, x, y), so tile order and thread count change no bit of the output.
+pub mod analytic;
 pub mod convergence;
 pub mod error;
 pub mod film;

@@ -34,6 +34,8 @@ pub struct LoadedScene {
     pub defaults: RenderDesc,
     /// Every file the render depends on: scene, camera and assets.
     pub files: Vec<PathBuf>,
+    /// The scene's `[analytic]` case, if it has a closed-form image.
+    pub analytic: Option<super::desc::AnalyticCase>,
     /// What loading repaired or skipped, one counted line each (see
     /// [`crate::mesh::MeshRepairs`]). The scene still renders.
     pub warnings: Vec<String>,
@@ -84,6 +86,7 @@ pub fn load_scene(path: &Path, camera: Option<&Path>) -> Result<LoadedScene, Sce
         defaults: builder.render_defaults(),
         files,
         warnings: builder.warnings,
+        analytic: parsed.desc.analytic.as_ref().map(|a| a.get_ref().case),
     })
 }
 

@@ -33,6 +33,31 @@ pub struct SceneDesc {
     /// Point lights (area lights are emissive objects).
     #[serde(default)]
     pub lights: Vec<Spanned<LightDesc>>,
+    /// Marks a scene with a closed-form image (`distray converge --analytic`); rendering
+    /// ignores it.
+    pub analytic: Option<Spanned<AnalyticDesc>>,
+}
+
+/// `[analytic]`: which closed form the scene's image has (see `render::analytic`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalyticDesc {
+    pub case: AnalyticCase,
+}
+
+/// The analytic cases.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AnalyticCase {
+    /// Convex diffuse objects under a constant environment: ρ·L (path tracing, depth ≥ 2).
+    Furnace,
+    /// A diffuse surface under point lights, nothing in between: ρ/π · I cos θ / r².
+    PointOverPlane,
+    /// A diffuse receiver under spherical area lights wholly above its horizon:
+    /// ρ L R² cos θ / d².
+    SphereLight,
+    /// Inside a diffuse sphere with a point light at its centre: ρE/π · Σ ρᵏ.
+    InteriorSphere,
 }
 
 /// `[render]`: the scene's default settings.
