@@ -4,7 +4,7 @@ use crate::dist::Load;
 use crate::dist::hash::{hash_files, wire_path};
 use crate::dist::passes::{PassRecord, StopRule};
 use crate::dist::report::{DistReport, TaskRecord};
-use crate::dist::server::ServeOptions;
+use crate::dist::server::{CheckpointPlan, ServeOptions};
 use crate::image::{RgbImage, read_image, write_image};
 use crate::render::error::error_against;
 use crate::render::{Film, RenderStats, Settings};
@@ -63,6 +63,21 @@ pub struct JobArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Where checkpoints go [default: OUTPUT.ckpt beside the output image]. A checkpoint is
+    /// written every --checkpoint-every seconds and on SIGUSR1 or SIGTERM (which then stop
+    /// the render), and removed when the image is written.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// Seconds between checkpoints.
+    #[arg(long, default_value_t = 60.0)]
+    pub checkpoint_every: f64,
+    /// No periodic checkpoints (a signal still writes one).
+    #[arg(long)]
+    pub no_checkpoint: bool,
+    /// Go on from this checkpoint: the same scene files, settings and stop rule, or it is
+    /// refused saying which differs. The output is byte-identical to an uninterrupted render.
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
 }
 
 /// Parses `WxH`.
@@ -87,6 +102,8 @@ pub struct Job {
     pub settings: Settings,
     pub camera: Camera,
     pub load_seconds: f64,
+    /// The checkpoint to resume from, checked against this job.
+    pub resume: Option<crate::dist::checkpoint::Checkpoint>,
 }
 
 impl Job {
@@ -158,13 +175,37 @@ impl Job {
                 Some(r)
             }
         };
-        Ok(Job {
+        if !(args.checkpoint_every.is_finite() && args.checkpoint_every > 0.0) {
+            bail!(
+                "--checkpoint-every must be a positive number of seconds, not {}",
+                args.checkpoint_every
+            );
+        }
+        let mut job = Job {
             args: args.clone(),
             reference,
             loaded,
             settings,
             camera,
-            load_seconds: start.elapsed().as_secs_f64(),
+            load_seconds: 0.0,
+            resume: None,
+        };
+        if let Some(path) = &args.resume {
+            let ck = crate::dist::checkpoint::Checkpoint::read(path)?;
+            let pass_ends = job.stop_rule().pass_ends(job.settings.spp);
+            ck.check_matches(path, &job.load_message()?, &pass_ends)?;
+            job.resume = Some(ck);
+        }
+        job.load_seconds = start.elapsed().as_secs_f64();
+        Ok(job)
+    }
+
+    /// Where checkpoints go: `--checkpoint`, or OUTPUT.ckpt.
+    pub fn checkpoint_path(&self) -> PathBuf {
+        self.args.checkpoint.clone().unwrap_or_else(|| {
+            let mut p = self.args.output.as_os_str().to_owned();
+            p.push(".ckpt");
+            PathBuf::from(p)
         })
     }
 
@@ -203,11 +244,24 @@ impl Job {
                 p.spp, p.seconds, p.est_rel_mse
             ));
         });
+        let load = self.load_message().ok();
+        let bar2 = bar.clone();
         Watch {
             bar,
             progress,
             on_pass,
             stop: self.stop_rule(),
+            checkpoint: load.map(|load| WatchCheckpoint {
+                path: self.checkpoint_path(),
+                every: (!self.args.no_checkpoint)
+                    .then(|| std::time::Duration::from_secs_f64(self.args.checkpoint_every)),
+                load,
+                interrupt: interrupt_flag(),
+                resume: self.resume.clone(),
+                on_write: Box::new(move |secs: f64| {
+                    bar2.set_message(format!("checkpoint written in {secs:.2} s"));
+                }),
+            }),
         }
     }
 
@@ -257,16 +311,29 @@ impl Job {
                 .with_context(|| format!("{}: cannot write the task log", path.display()))?;
         }
         eprintln!("{}", stats.summary());
+        // The image is written: the render's checkpoint has served.
+        let _ = std::fs::remove_file(self.checkpoint_path());
         Ok(())
     }
 }
 
-/// A progress bar with the callbacks that drive it, and the stop rule: what `serve` needs.
+/// A progress bar with the callbacks that drive it, the stop rule and checkpointing: what
+/// `serve` needs.
 pub struct Watch {
     pub bar: indicatif::ProgressBar,
     progress: Box<dyn Fn(u64, f64)>,
     on_pass: Box<dyn Fn(&PassRecord)>,
     stop: StopRule,
+    checkpoint: Option<WatchCheckpoint>,
+}
+
+struct WatchCheckpoint {
+    path: PathBuf,
+    every: Option<std::time::Duration>,
+    load: Load,
+    interrupt: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    resume: Option<crate::dist::checkpoint::Checkpoint>,
+    on_write: Box<dyn Fn(f64)>,
 }
 
 impl Watch {
@@ -277,8 +344,35 @@ impl Watch {
             stop: self.stop,
             progress: &*self.progress,
             on_pass: &*self.on_pass,
+            checkpoint: self.checkpoint.as_ref().map(|c| CheckpointPlan {
+                path: c.path.clone(),
+                every: c.every,
+                load: &c.load,
+                interrupt: &c.interrupt,
+                resume: c.resume.clone(),
+                on_write: &*c.on_write,
+            }),
         }
     }
+}
+
+/// A flag that SIGUSR1 and SIGTERM set (once per process): the server then writes a
+/// checkpoint and stops. Workers register it too, so that a signal meant for the job (SLURM
+/// sends one before the time limit) does not kill them before the server has written.
+pub fn interrupt_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::{Arc, OnceLock, atomic::AtomicBool};
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        #[cfg(unix)]
+        for sig in [signal_hook::consts::SIGUSR1, signal_hook::consts::SIGTERM] {
+            if let Err(e) = signal_hook::flag::register(sig, flag.clone()) {
+                eprintln!("distray: warning: cannot handle signal {sig}: {e}");
+            }
+        }
+        flag
+    })
+    .clone()
 }
 
 /// `--threads`, checked.

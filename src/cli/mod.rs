@@ -56,6 +56,9 @@ pub enum Command {
 }
 
 /// Runs the CLI and turns every error into a message and exit code 1.
+/// The exit code of a render stopped by SIGUSR1 or SIGTERM after writing its checkpoint.
+pub const INTERRUPTED: u8 = 3;
+
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -74,6 +77,17 @@ pub fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            if let Some(crate::dist::ServeError::Interrupted { path, share_done }) =
+                e.downcast_ref::<crate::dist::ServeError>()
+            {
+                // Not a failure: the render is saved. A distinct code lets job scripts requeue.
+                eprintln!(
+                    "distray: stopped by a signal at {:.1}% of the render; resume with --resume {}",
+                    100.0 * share_done,
+                    path.display()
+                );
+                return ExitCode::from(INTERRUPTED);
+            }
             eprintln!("distray: error: {e:#}");
             ExitCode::FAILURE
         }

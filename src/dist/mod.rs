@@ -8,6 +8,7 @@
 //!
 //! Every render, `distray render` included, goes through these loops, so local, TCP and MPI
 //! renders take one code path and give one image, bit for bit.
+pub mod checkpoint;
 pub mod frame;
 pub mod hash;
 pub mod host;
@@ -30,5 +31,5 @@ pub mod worker;
 pub use passes::{StopRule, Stopped};
 pub use protocol::{Load, Message};
 pub use run::{render_local, render_local_workers};
-pub use server::{ServeError, ServeOptions, serve};
+pub use server::{CheckpointPlan, ServeError, ServeOptions, serve};
 pub use worker::{FromDisk, Preloaded, WorkerError, run_worker};

@@ -82,6 +82,50 @@ impl Scheduler {
         }
     }
 
+    /// The pixels not `done` (row-major) of a frame, for sample indices `samples`: a resumed
+    /// render's queue. Each 8-row band whose rows agree becomes band-high runs, any other
+    /// band row-high runs; all are handed out before anything else.
+    pub fn resume(width: u32, height: u32, samples: Range<u32>, done: &[bool]) -> Self {
+        let mut s = Scheduler::new(width, height, samples.clone());
+        s.y = height;
+        s.remaining_pixels = 0;
+        let w = width as usize;
+        let row = |y: u32| &done[y as usize * w..(y as usize + 1) * w];
+        let runs = |y: u32, h: u32, s: &mut Scheduler| {
+            let r = row(y);
+            let mut x = 0;
+            while x < w {
+                if r[x] {
+                    x += 1;
+                    continue;
+                }
+                let start = x;
+                while x < w && !r[x] {
+                    x += 1;
+                }
+                let rect = Rect {
+                    x: start as u32,
+                    y,
+                    w: (x - start) as u32,
+                    h,
+                };
+                s.remaining_pixels += rect.pixel_count();
+                s.requeued.push_back((rect, samples.clone()));
+            }
+        };
+        for y0 in (0..height).step_by(BAND as usize) {
+            let h = BAND.min(height - y0);
+            if (y0 + 1..y0 + h).all(|y| row(y) == row(y0)) {
+                runs(y0, h, &mut s);
+            } else {
+                for y in y0..y0 + h {
+                    runs(y, 1, &mut s);
+                }
+            }
+        }
+        s
+    }
+
     /// Every pixel again, for the sample indices of the next pass. What finished tasks cost
     /// is kept (it sizes the next tasks), and ids go on from where they were.
     pub fn next_pass(&mut self, samples: Range<u32>) {
@@ -213,6 +257,40 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|&c| c == 1), "every pixel exactly once");
+    }
+
+    #[test]
+    fn a_resumed_queue_covers_exactly_the_pixels_not_done() {
+        for (w, h) in [(37u32, 21u32), (64, 64), (1, 9)] {
+            // Finish some tasks of a fresh frame, then resume from what they covered.
+            let mut s = Scheduler::new(w, h, 0..4);
+            let tasks = drain(&mut s, 3);
+            let mut done = vec![false; (w * h) as usize];
+            for t in tasks.iter().step_by(2) {
+                for y in t.rect.y..t.rect.y + t.rect.h {
+                    for x in t.rect.x..t.rect.x + t.rect.w {
+                        done[(y * w + x) as usize] = true;
+                    }
+                }
+            }
+            // And a few stray pixels, as no task shape makes them.
+            done[(w * h / 2) as usize] = true;
+            let mut r = Scheduler::resume(w, h, 4..8, &done);
+            let left = done.iter().filter(|d| !**d).count() as u64;
+            assert_eq!(r.remaining_pixels(), left);
+            let rest = drain(&mut r, 3);
+            let mut seen: Vec<u8> = done.iter().map(|d| u8::from(*d)).collect();
+            for t in &rest {
+                assert_eq!(t.samples, 4..8);
+                for y in t.rect.y..t.rect.y + t.rect.h {
+                    for x in t.rect.x..t.rect.x + t.rect.w {
+                        seen[(y * w + x) as usize] += 1;
+                    }
+                }
+            }
+            assert!(seen.iter().all(|&c| c == 1), "{w}x{h}");
+            assert!(r.is_empty());
+        }
     }
 
     #[test]

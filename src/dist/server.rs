@@ -5,6 +5,7 @@
 //! the film and sends `Quit` to everyone when the frame is done. It blocks in
 //! [`ServerTransport::next_event`] between events and does nothing else, so its CPU cost is the
 //! cost of the messages.
+use super::checkpoint::{Checkpoint, CheckpointError};
 use super::host;
 use super::passes::{PassRecord, StopRule};
 use super::protocol::{Load, Message, Task, Traced};
@@ -14,7 +15,9 @@ use super::transport::{PeerId, ServerEvent, ServerTransport};
 use crate::render::Film;
 use crate::render::error::{REL_EPSILON, estimated_rel_mse, mean_and_variance};
 use std::collections::{BTreeMap, HashMap};
-use std::time::Instant;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 /// Why a render could not finish.
 #[derive(Debug, thiserror::Error)]
@@ -23,6 +26,26 @@ pub enum ServeError {
     NoWorkers(Vec<String>),
     #[error("transport: {0}")]
     Transport(#[from] super::transport::TransportError),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    /// Asked to stop (SIGUSR1, SIGTERM): the checkpoint at `path` holds the progress.
+    #[error("stopped by a signal; the checkpoint {} holds the render, resume it with --resume {}", .path.display(), .path.display())]
+    Interrupted { path: PathBuf, share_done: f64 },
+}
+
+/// Checkpointing of a render (see [`super::checkpoint`]).
+pub struct CheckpointPlan<'a> {
+    pub path: PathBuf,
+    /// How often; `None` only on a signal.
+    pub every: Option<Duration>,
+    /// The render's `Load` with every file's hash (a local render's own `Load` has none).
+    pub load: &'a Load,
+    /// Set by a signal handler: write a checkpoint now and stop.
+    pub interrupt: &'a AtomicBool,
+    /// A checkpoint to go on from, already checked against this render.
+    pub resume: Option<Checkpoint>,
+    /// Called with each checkpoint's write time in seconds.
+    pub on_write: &'a dyn Fn(f64),
 }
 
 fn list(failures: &[String]) -> String {
@@ -58,6 +81,8 @@ pub struct ServeOptions<'a> {
     pub progress: &'a dyn Fn(u64, f64),
     /// Called after each pass.
     pub on_pass: &'a dyn Fn(&PassRecord),
+    /// Write checkpoints, and maybe resume from one.
+    pub checkpoint: Option<CheckpointPlan<'a>>,
 }
 
 impl<'a> ServeOptions<'a> {
@@ -73,6 +98,7 @@ impl<'a> ServeOptions<'a> {
             stop: StopRule::default(),
             progress,
             on_pass: &|_| {},
+            checkpoint: None,
         }
     }
 }
@@ -100,6 +126,11 @@ struct Server<'a, T: ServerTransport> {
     threads: u32,
     /// Ready peers, and how many to wait for before the first task.
     ready: usize,
+    /// With checkpoints: the pixels done in this pass, and when the next one is due.
+    done: Vec<bool>,
+    next_checkpoint: Option<Instant>,
+    /// Render seconds, rays, NaN samples and tasks before a resume.
+    before: (f64, u64, u64, u64),
 }
 
 /// Renders the frame described by `load` on whatever workers the transport brings, in one
@@ -113,15 +144,43 @@ pub fn serve<T: ServerTransport>(
     let cpu_start = host::thread_seconds();
     let s = &load.settings;
     let pass_ends = opts.stop.pass_ends(s.spp);
+    let resume = opts.checkpoint.as_ref().and_then(|c| c.resume.as_ref());
+    let (pass, film, sched, done, before) = match resume {
+        Some(ck) => {
+            let pass = ck.pass as usize;
+            let start = if pass == 0 { 0 } else { pass_ends[pass - 1] };
+            (
+                pass,
+                ck.film.clone(),
+                Scheduler::resume(s.width, s.height, start..pass_ends[pass], &ck.done),
+                ck.done.clone(),
+                (ck.seconds, ck.rays, ck.nan_samples, ck.tasks),
+            )
+        }
+        None => (
+            0,
+            Film::new(s.width, s.height),
+            Scheduler::new(s.width, s.height, 0..pass_ends[0]),
+            if opts.checkpoint.is_some() {
+                vec![false; s.width as usize * s.height as usize]
+            } else {
+                Vec::new()
+            },
+            (0.0, 0, 0, 0),
+        ),
+    };
     let mut server = Server {
-        sched: Scheduler::new(s.width, s.height, 0..pass_ends[0]),
+        sched,
         pass_ends,
-        pass: 0,
+        pass,
         live_rel: 0.0,
         live_pixels: 0,
-        film: Film::new(s.width, s.height),
+        film,
         report: DistReport {
             transport: transport.name().into(),
+            rays: before.1,
+            nan_samples: before.2,
+            tasks: before.3,
             ..DistReport::default()
         },
         transport,
@@ -132,6 +191,9 @@ pub fn serve<T: ServerTransport>(
         departed: Vec::new(),
         threads: 0,
         ready: 0,
+        done,
+        next_checkpoint: None,
+        before,
     };
     let result = server.run();
     // Everyone is told to stop, whatever the outcome.
@@ -144,7 +206,7 @@ pub fn serve<T: ServerTransport>(
     let end = Instant::now();
     let first = server.first_ready.unwrap_or(start);
     let mut report = server.report;
-    report.seconds = (end - first).as_secs_f64();
+    report.seconds = (end - first).as_secs_f64() + server.before.0;
     report.wait_seconds = (first - start).as_secs_f64();
     for (_, p) in std::mem::take(&mut server.peers) {
         server.departed.push(finish_stats(p, first, end));
@@ -213,10 +275,66 @@ impl<T: ServerTransport> Server<'_, T> {
                 ServerEvent::Left { peer, reason } => self.lost(peer, &reason),
                 ServerEvent::Message { peer, msg } => self.on_message(peer, msg),
             }
+            self.maybe_checkpoint()?;
             if self.peers.is_empty() && !self.transport.open_membership() {
                 return Err(ServeError::NoWorkers(self.report.dropped_workers.clone()));
             }
         }
+    }
+
+    /// Writes a checkpoint when one is due, or when a signal asked for one (and then stops).
+    /// Checked after every event: results arrive several times a second while rendering.
+    fn maybe_checkpoint(&mut self) -> Result<(), ServeError> {
+        let Some(plan) = &self.opts.checkpoint else {
+            return Ok(());
+        };
+        let now = Instant::now();
+        let interrupted = plan.interrupt.load(Ordering::Relaxed);
+        if !interrupted {
+            let Some(first) = self.first_ready else {
+                return Ok(());
+            };
+            let Some(every) = plan.every else {
+                return Ok(());
+            };
+            let due = *self.next_checkpoint.get_or_insert(first + every);
+            if now < due {
+                return Ok(());
+            }
+        }
+        let seconds = self.first_ready.map_or(0.0, |t| (now - t).as_secs_f64());
+        let ck = Checkpoint {
+            load: plan.load.clone(),
+            pass_ends: self.pass_ends.clone(),
+            pass: self.pass as u32,
+            done: self.done.clone(),
+            film: self.film.clone(),
+            rays: self.report.rays,
+            nan_samples: self.report.nan_samples,
+            tasks: self.report.tasks,
+            seconds: self.before.0 + seconds,
+        };
+        ck.write(&plan.path)?;
+        (plan.on_write)(now.elapsed().as_secs_f64());
+        if let Some(every) = plan.every {
+            self.next_checkpoint = Some(Instant::now() + every);
+        }
+        if interrupted {
+            let n = self.done.iter().filter(|d| **d).count();
+            let total: f64 = *self.pass_ends.last().expect("a pass") as f64;
+            let before = if self.pass == 0 {
+                0
+            } else {
+                self.pass_ends[self.pass - 1]
+            } as f64;
+            let pass_len = self.pass_ends[self.pass] as f64 - before;
+            let share = (before + pass_len * n as f64 / self.done.len().max(1) as f64) / total;
+            return Err(ServeError::Interrupted {
+                path: plan.path.clone(),
+                share_done: share,
+            });
+        }
+        Ok(())
     }
 
     /// Records the pass just finished; true when the render stops there, else starts the
@@ -243,6 +361,7 @@ impl<T: ServerTransport> Server<'_, T> {
             return true;
         }
         self.pass += 1;
+        self.done.iter_mut().for_each(|d| *d = false);
         self.live_rel = 0.0;
         self.live_pixels = 0;
         self.sched.next_pass(spp_done..self.pass_ends[self.pass]);
@@ -297,6 +416,15 @@ impl<T: ServerTransport> Server<'_, T> {
 
     fn accept(&mut self, peer: PeerId, t: &Traced) {
         self.film.add_traced(t.rect, &t.sum, &t.sum_sq);
+        if !self.done.is_empty() {
+            let w = self.film.width as usize;
+            for y in t.rect.y..t.rect.y + t.rect.h {
+                let row = y as usize * w;
+                self.done[row + t.rect.x as usize..row + (t.rect.x + t.rect.w) as usize]
+                    .iter_mut()
+                    .for_each(|d| *d = true);
+            }
+        }
         // The live estimate, over this task's pixels as they now stand.
         let spp_done = self.pass_ends[self.pass];
         let w = self.film.width as usize;

@@ -10,7 +10,7 @@ pub struct PixelSum {
 }
 
 /// A whole image of pixel sums.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Film {
     pub width: u32,
     pub height: u32,

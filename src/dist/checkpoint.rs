@@ -1,0 +1,418 @@
+//! Checkpoints: a render's progress on disk, so that a render killed or stopped by a time
+//! limit goes on where it was, and ends in the same bytes as one that never stopped.
+//!
+//! What a checkpoint holds:
+//! - the `Load` message of the render, as the protocol encodes it: the protocol version, the
+//!   scene and camera paths, the settings and the SHA-256 of every file;
+//! - the pass schedule (the spp at the end of each pass) and the current pass;
+//! - which pixels have finished the current pass: a pixel's samples of one pass always come
+//!   from one task, so a pixel is either wholly in the film for this pass or not at all;
+//! - the film, per pixel sums and sums of squares in f64, exactly as accumulated;
+//! - the work counted so far (rays, NaN samples, tasks, render seconds), so the statistics
+//!   of the resumed render cover the whole of it.
+//!
+//! Tasks in flight when the checkpoint is taken are not in it; the resumed render traces them
+//! again. A pixel's value depends only on (seed, pixel, sample) and its film sums add one f32
+//! per pass into f64 exactly, so the result does not depend on where the render stopped.
+//!
+//! The file: `DISTRAYCKPT\n` (12 bytes), a u16 format version, the body's length (u64) and
+//! its SHA-256, then the body. It is written to `FILE.tmp`, fsynced, and renamed over `FILE`
+//! (then the directory is fsynced), so a crash while writing leaves the previous checkpoint
+//! whole. Reading checks every length and the checksum before it trusts a byte.
+use super::protocol::{self, Load, Message};
+use super::wire::{Reader, Writer};
+use crate::render::Film;
+use crate::render::film::PixelSum;
+use sha2::{Digest, Sha256};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+const MAGIC: &[u8; 12] = b"DISTRAYCKPT\n";
+/// The checkpoint format's own version.
+pub const FORMAT: u16 = 1;
+const HEADER: usize = 12 + 2 + 8 + 32;
+
+/// A render's progress (see the module doc).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Checkpoint {
+    pub load: Load,
+    pub pass_ends: Vec<u32>,
+    pub pass: u32,
+    /// Per pixel, row-major: finished the current pass.
+    pub done: Vec<bool>,
+    pub film: Film,
+    pub rays: u64,
+    pub nan_samples: u64,
+    pub tasks: u64,
+    pub seconds: f64,
+}
+
+/// Why a checkpoint cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("{}: cannot read the checkpoint: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: cannot write the checkpoint: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: not a distray checkpoint, or damaged: {why}", path.display())]
+    Damaged { path: PathBuf, why: String },
+    #[error("{}: the checkpoint is for a different render: {why}", path.display())]
+    Mismatch { path: PathBuf, why: String },
+}
+
+impl Checkpoint {
+    /// The file's bytes.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = Writer::default();
+        let load = Message::Load(Box::new(self.load.clone())).encode();
+        w.u64(load.len() as u64);
+        w.raw(&load);
+        w.u32(self.pass_ends.len() as u32);
+        for &e in &self.pass_ends {
+            w.u32(e);
+        }
+        w.u32(self.pass);
+        w.u32(self.film.width);
+        w.u32(self.film.height);
+        let mut bits = vec![0u8; self.done.len().div_ceil(8)];
+        for (i, _) in self.done.iter().enumerate().filter(|(_, d)| **d) {
+            bits[i / 8] |= 1 << (i % 8);
+        }
+        w.raw(&bits);
+        w.bytes.reserve(self.film.pixels.len() * 48);
+        for p in &self.film.pixels {
+            for v in p.sum.iter().chain(&p.sum_sq) {
+                w.f64(*v);
+            }
+        }
+        w.u64(self.rays);
+        w.u64(self.nan_samples);
+        w.u64(self.tasks);
+        w.f64(self.seconds);
+        let body = w.bytes;
+        let mut out = Vec::with_capacity(HEADER + body.len());
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&FORMAT.to_le_bytes());
+        out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        out.extend_from_slice(&Sha256::digest(&body));
+        out.extend_from_slice(&body);
+        out
+    }
+
+    /// Parses a checkpoint file's bytes; `path` is for messages.
+    ///
+    /// # Errors
+    /// [`CheckpointError::Damaged`] naming what is wrong: a short or foreign header, a
+    /// length that disagrees with the file, a checksum mismatch, a malformed body.
+    pub fn decode(path: &Path, bytes: &[u8]) -> Result<Checkpoint, CheckpointError> {
+        let damaged = |why: String| CheckpointError::Damaged {
+            path: path.to_path_buf(),
+            why,
+        };
+        if bytes.len() < HEADER {
+            return Err(damaged(format!(
+                "{} bytes, shorter than the {HEADER}-byte header (truncated?)",
+                bytes.len()
+            )));
+        }
+        if &bytes[..12] != MAGIC {
+            return Err(damaged("it does not start with DISTRAYCKPT".into()));
+        }
+        let format = u16::from_le_bytes([bytes[12], bytes[13]]);
+        if format != FORMAT {
+            return Err(damaged(format!(
+                "checkpoint format {format}; this distray reads format {FORMAT}"
+            )));
+        }
+        let len = u64::from_le_bytes(bytes[14..22].try_into().expect("8 bytes"));
+        let body = &bytes[HEADER..];
+        if len != body.len() as u64 {
+            return Err(damaged(format!(
+                "the header announces {len} bytes of body but {} follow (truncated?)",
+                body.len()
+            )));
+        }
+        if Sha256::digest(body).as_slice() != &bytes[22..54] {
+            return Err(damaged("the checksum does not match the contents".into()));
+        }
+        let bad = |e: protocol::DecodeError| damaged(e.to_string());
+        let mut r = Reader::new(body);
+        let n = r.u64("load length").map_err(bad)?;
+        let load_bytes = r
+            .take(usize::try_from(n).unwrap_or(usize::MAX), "load")
+            .map_err(bad)?;
+        let load = match Message::decode(load_bytes) {
+            Ok(Message::Load(l)) => *l,
+            Ok(_) => return Err(damaged("it holds no Load".into())),
+            Err(protocol::DecodeError::Version { got, want }) => {
+                return Err(CheckpointError::Mismatch {
+                    path: path.to_path_buf(),
+                    why: format!("written by protocol version {got}; this distray speaks {want}"),
+                });
+            }
+            Err(e) => return Err(bad(e)),
+        };
+        let passes = r.u32("pass count").map_err(bad)? as usize;
+        if passes == 0 || passes > r.remaining() / 4 {
+            return Err(damaged(format!("{passes} passes")));
+        }
+        let pass_ends = (0..passes)
+            .map(|_| r.u32("pass end"))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(bad)?;
+        let pass = r.u32("pass").map_err(bad)?;
+        let width = r.u32("width").map_err(bad)?;
+        let height = r.u32("height").map_err(bad)?;
+        if pass as usize >= passes || (width, height) != (load.settings.width, load.settings.height)
+        {
+            return Err(damaged("its pass or size is inconsistent".into()));
+        }
+        let pixels = width as usize * height as usize;
+        let bits = r.take(pixels.div_ceil(8), "done pixels").map_err(bad)?;
+        let done = (0..pixels)
+            .map(|i| bits[i / 8] & (1 << (i % 8)) != 0)
+            .collect();
+        let film_bytes = r.take(pixels * 48, "film").map_err(bad)?;
+        let f = |i: usize| f64::from_le_bytes(film_bytes[i * 8..i * 8 + 8].try_into().expect("8"));
+        let film = Film {
+            width,
+            height,
+            pixels: (0..pixels)
+                .map(|p| PixelSum {
+                    sum: [f(6 * p), f(6 * p + 1), f(6 * p + 2)],
+                    sum_sq: [f(6 * p + 3), f(6 * p + 4), f(6 * p + 5)],
+                })
+                .collect(),
+        };
+        let ck = Checkpoint {
+            load,
+            pass_ends,
+            pass,
+            done,
+            film,
+            rays: r.u64("rays").map_err(bad)?,
+            nan_samples: r.u64("nan samples").map_err(bad)?,
+            tasks: r.u64("tasks").map_err(bad)?,
+            seconds: r.f64("seconds").map_err(bad)?,
+        };
+        r.finish().map_err(bad)?;
+        Ok(ck)
+    }
+
+    /// Reads and checks `path`.
+    pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
+        let bytes = std::fs::read(path).map_err(|source| CheckpointError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Checkpoint::decode(path, &bytes)
+    }
+
+    /// Writes atomically (see the module doc).
+    pub fn write(&self, path: &Path) -> Result<(), CheckpointError> {
+        write_atomically(path, &self.encode()).map_err(|source| CheckpointError::Write {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    /// Refuses a checkpoint taken from another render than `load` with `pass_ends`, naming
+    /// what differs: a file's contents, a setting, the pass schedule.
+    pub fn check_matches(
+        &self,
+        path: &Path,
+        load: &Load,
+        pass_ends: &[u32],
+    ) -> Result<(), CheckpointError> {
+        let mismatch = |why: String| {
+            Err(CheckpointError::Mismatch {
+                path: path.to_path_buf(),
+                why,
+            })
+        };
+        let (a, b) = (&self.load.settings, &load.settings);
+        for (name, was, now) in [
+            (
+                "size",
+                format!("{}x{}", a.width, a.height),
+                format!("{}x{}", b.width, b.height),
+            ),
+            ("spp", a.spp.to_string(), b.spp.to_string()),
+            (
+                "integrator",
+                a.integrator.name().into(),
+                b.integrator.name().into(),
+            ),
+            (
+                "max_depth",
+                a.max_depth.to_string(),
+                b.max_depth.to_string(),
+            ),
+            ("seed", a.seed.to_string(), b.seed.to_string()),
+        ] {
+            if was != now {
+                return mismatch(format!(
+                    "the settings differ: {name} {was} in the checkpoint, {now} now"
+                ));
+            }
+        }
+        if self.load.files.len() != load.files.len() {
+            return mismatch(format!(
+                "the scene hash differs: the checkpoint's render used {} files, this one {}",
+                self.load.files.len(),
+                load.files.len()
+            ));
+        }
+        for (was, now) in self.load.files.iter().zip(&load.files) {
+            if was.sha256 != now.sha256 || was.path != now.path {
+                return mismatch(format!(
+                    "the scene hash differs: {} changed since the checkpoint",
+                    now.path
+                ));
+            }
+        }
+        if self.pass_ends != pass_ends {
+            return mismatch(format!(
+                "the passes differ: {:?} in the checkpoint, {pass_ends:?} now (--target-error or --time-limit changed)",
+                self.pass_ends
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// `FILE.tmp`, fsynced, renamed over `FILE`, and the directory fsynced.
+fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dist::protocol::FileHash;
+    use crate::render::Settings;
+    use crate::scene::desc::IntegratorKind;
+
+    fn sample() -> Checkpoint {
+        let settings = Settings {
+            width: 5,
+            height: 3,
+            spp: 16,
+            integrator: IntegratorKind::Path,
+            max_depth: 8,
+            seed: 7,
+        };
+        let mut film = Film::new(5, 3);
+        for (i, p) in film.pixels.iter_mut().enumerate() {
+            p.sum = [i as f64, 0.5, 1e-30];
+            p.sum_sq = [i as f64 * 2.0, 0.25, 1e300];
+        }
+        Checkpoint {
+            load: Load {
+                scene: "scenes/a.toml".into(),
+                camera: "cameras/a.toml".into(),
+                settings,
+                files: vec![FileHash {
+                    path: "scenes/a.toml".into(),
+                    sha256: [9; 32],
+                }],
+            },
+            pass_ends: vec![4, 8, 16],
+            pass: 1,
+            done: (0..15).map(|i| i % 3 == 0).collect(),
+            film,
+            rays: 1234,
+            nan_samples: 2,
+            tasks: 9,
+            seconds: 1.5,
+        }
+    }
+
+    #[test]
+    fn round_trips_exactly() {
+        let c = sample();
+        let bytes = c.encode();
+        assert_eq!(Checkpoint::decode(Path::new("c"), &bytes).unwrap(), c);
+    }
+
+    /// Truncated at every byte, and any byte flipped: refused with a message, never a panic.
+    #[test]
+    fn truncation_and_corruption_are_refused() {
+        let bytes = sample().encode();
+        for n in 0..bytes.len() {
+            let e = Checkpoint::decode(Path::new("c.ckpt"), &bytes[..n]).unwrap_err();
+            assert!(matches!(e, CheckpointError::Damaged { .. }), "{n}: {e}");
+            assert!(e.to_string().starts_with("c.ckpt: "), "{e}");
+        }
+        for i in 0..bytes.len() {
+            let mut b = bytes.clone();
+            b[i] ^= 0x10;
+            let e = Checkpoint::decode(Path::new("c.ckpt"), &b).unwrap_err();
+            if i >= HEADER {
+                assert!(e.to_string().contains("checksum"), "{i}: {e}");
+            }
+        }
+    }
+
+    #[test]
+    fn another_render_is_refused_naming_the_difference() {
+        let c = sample();
+        let p = Path::new("c.ckpt");
+        assert!(c.check_matches(p, &c.load, &c.pass_ends).is_ok());
+        let mut l = c.load.clone();
+        l.settings.spp = 32;
+        let e = c
+            .check_matches(p, &l, &c.pass_ends)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("spp 16 in the checkpoint, 32 now"), "{e}");
+        let mut l = c.load.clone();
+        l.files[0].sha256[0] = 0;
+        let e = c
+            .check_matches(p, &l, &c.pass_ends)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("the scene hash differs: scenes/a.toml changed"),
+            "{e}"
+        );
+        let e = c.check_matches(p, &c.load, &[16]).unwrap_err().to_string();
+        assert!(e.contains("the passes differ"), "{e}");
+    }
+
+    #[test]
+    fn writes_atomically_over_the_previous_one() {
+        let dir = std::env::temp_dir().join(format!("distray-ckpt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("out.ckpt");
+        let mut c = sample();
+        c.write(&path).unwrap();
+        c.pass = 2;
+        c.write(&path).unwrap();
+        assert_eq!(Checkpoint::read(&path).unwrap().pass, 2);
+        assert!(!dir.join("out.ckpt.tmp").exists());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
