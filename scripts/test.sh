@@ -7,7 +7,9 @@
 # needs when it is missing:
 #   - the rustfmt and clippy components (rustup);
 #   - OpenMPI and libclang (apt-get), which the `mpi` cargo feature builds against;
-#   - python3 (apt-get), for the asset check.
+#   - python3 (apt-get), for the asset check;
+#   - slurm-wlm and munge (apt-get, by scripts/test-slurm.sh, which needs root), for the
+#     SLURM tests on a one-node cluster on localhost.
 # Usage: scripts/test.sh            (from anywhere; it works in the repository root)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -52,5 +54,12 @@ cargo test --release --features mpi
 
 log "cargo test --release (default features: no MPI)"
 cargo test --release --test distributed
+
+log "SLURM: scripts/test-slurm.sh (a one-node cluster on localhost)"
+if [ "$(id -u)" -eq 0 ]; then
+  bash scripts/test-slurm.sh
+else
+  echo "test.sh: NOT RUN: scripts/test-slurm.sh needs root (it installs slurm-wlm and munge and runs the daemons)" >&2
+fi
 
 log "all tests passed"

@@ -10,19 +10,7 @@ use distray::scene::desc::IntegratorKind;
 /// Renders `scene` (with the camera) and checks what every case needs: no NaN or infinite
 /// sample discarded and every pixel finite. Returns the image.
 fn finite_render(tag: &str, scene: &str, cam: &str) -> Vec<[f32; 3]> {
-    let path = write_scene(tag, scene, cam);
-    let (_, s, film, stats) = render(&path, 2, |_| {});
-    assert_eq!(stats.dist.nan_samples, 0, "{tag}: discarded samples");
-    let image = film.image(s.spp);
-    assert!(
-        image
-            .pixels
-            .iter()
-            .flatten()
-            .all(|v| v.is_finite() && *v >= 0.0),
-        "{tag}: a pixel is not finite"
-    );
-    image.pixels
+    checked_image(tag, &write_scene(tag, scene, cam), |_| {}).pixels
 }
 
 fn distinct(pixels: &[[f32; 3]]) -> usize {

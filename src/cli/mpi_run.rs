@@ -39,6 +39,9 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
         drop(server);
         job.finish(&film, &report)
     } else {
+        // A job's SIGUSR1 or SIGTERM is for the server (rank 0) to checkpoint; a worker
+        // must outlive it until told to quit.
+        let _ = super::job::interrupt_flag();
         let threads = threads.unwrap_or_else(|| launch::default_threads(mpi.workers_here()));
         let mut link = mpi.link();
         let (tx, rx) = std::sync::mpsc::channel();

@@ -23,6 +23,8 @@ pub struct WorkArgs {
 }
 
 pub fn run(a: WorkArgs) -> Result<()> {
+    // SIGUSR1 and SIGTERM are the server's cue to checkpoint; a worker waits for its Quit.
+    let _ = super::job::interrupt_flag();
     let threads = threads_flag(a.threads)?.unwrap_or_else(launch::all_cores);
     if !(a.retry.is_finite() && a.retry >= 0.0) {
         return Err(anyhow!(

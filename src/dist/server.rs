@@ -129,6 +129,8 @@ struct Server<'a, T: ServerTransport> {
     /// With checkpoints: the pixels done in this pass, and when the next one is due.
     done: Vec<bool>,
     next_checkpoint: Option<Instant>,
+    /// Stopping on a signal: no new tasks, waiting for those in flight.
+    draining: bool,
     /// Render seconds, rays, NaN samples and tasks before a resume.
     before: (f64, u64, u64, u64),
 }
@@ -193,6 +195,7 @@ pub fn serve<T: ServerTransport>(
         ready: 0,
         done,
         next_checkpoint: None,
+        draining: false,
         before,
     };
     let result = server.run();
@@ -245,6 +248,10 @@ impl<T: ServerTransport> Server<'_, T> {
     fn run(&mut self) -> Result<(), ServeError> {
         let mut waiting_said = false;
         loop {
+            if self.draining && self.in_flight() == 0 {
+                // Every task handed out is back: the final checkpoint, then stop.
+                return Err(self.write_checkpoint()?);
+            }
             if self.sched.is_empty() && self.in_flight() == 0 && self.end_pass() {
                 return Ok(());
             }
@@ -282,26 +289,41 @@ impl<T: ServerTransport> Server<'_, T> {
         }
     }
 
-    /// Writes a checkpoint when one is due, or when a signal asked for one (and then stops).
+    /// Writes a checkpoint when one is due, or when a signal asked for one. On a signal it
+    /// writes at once (should the rest never come), hands out nothing more, and lets the run
+    /// loop wait for the tasks in flight, so that no worker is left sending a result nobody
+    /// receives (an MPI send would block forever); then it writes again and stops.
     /// Checked after every event: results arrive several times a second while rendering.
     fn maybe_checkpoint(&mut self) -> Result<(), ServeError> {
         let Some(plan) = &self.opts.checkpoint else {
             return Ok(());
         };
-        let now = Instant::now();
-        let interrupted = plan.interrupt.load(Ordering::Relaxed);
-        if !interrupted {
-            let Some(first) = self.first_ready else {
-                return Ok(());
-            };
-            let Some(every) = plan.every else {
-                return Ok(());
-            };
-            let due = *self.next_checkpoint.get_or_insert(first + every);
-            if now < due {
-                return Ok(());
-            }
+        if self.draining {
+            return Ok(());
         }
+        if plan.interrupt.load(Ordering::Relaxed) {
+            eprintln!(
+                "distray: signal: writing a checkpoint, then stopping once the tasks in flight are back"
+            );
+            self.write_checkpoint()?;
+            self.draining = true;
+            return Ok(());
+        }
+        let (Some(first), Some(every)) = (self.first_ready, plan.every) else {
+            return Ok(());
+        };
+        let due = *self.next_checkpoint.get_or_insert(first + every);
+        if Instant::now() >= due {
+            self.write_checkpoint()?;
+            self.next_checkpoint = Some(Instant::now() + every);
+        }
+        Ok(())
+    }
+
+    /// Writes the checkpoint; returns the error that ends the render if it stops there.
+    fn write_checkpoint(&mut self) -> Result<ServeError, ServeError> {
+        let plan = self.opts.checkpoint.as_ref().expect("checkpointing");
+        let now = Instant::now();
         let seconds = self.first_ready.map_or(0.0, |t| (now - t).as_secs_f64());
         let ck = Checkpoint {
             load: plan.load.clone(),
@@ -316,25 +338,19 @@ impl<T: ServerTransport> Server<'_, T> {
         };
         ck.write(&plan.path)?;
         (plan.on_write)(now.elapsed().as_secs_f64());
-        if let Some(every) = plan.every {
-            self.next_checkpoint = Some(Instant::now() + every);
-        }
-        if interrupted {
-            let n = self.done.iter().filter(|d| **d).count();
-            let total: f64 = *self.pass_ends.last().expect("a pass") as f64;
-            let before = if self.pass == 0 {
-                0
-            } else {
-                self.pass_ends[self.pass - 1]
-            } as f64;
-            let pass_len = self.pass_ends[self.pass] as f64 - before;
-            let share = (before + pass_len * n as f64 / self.done.len().max(1) as f64) / total;
-            return Err(ServeError::Interrupted {
-                path: plan.path.clone(),
-                share_done: share,
-            });
-        }
-        Ok(())
+        let n = self.done.iter().filter(|d| **d).count();
+        let total = *self.pass_ends.last().expect("a pass") as f64;
+        let before = if self.pass == 0 {
+            0
+        } else {
+            self.pass_ends[self.pass - 1]
+        } as f64;
+        let pass_len = self.pass_ends[self.pass] as f64 - before;
+        let share = (before + pass_len * n as f64 / self.done.len().max(1) as f64) / total;
+        Ok(ServeError::Interrupted {
+            path: plan.path.clone(),
+            share_done: share,
+        })
     }
 
     /// Records the pass just finished; true when the render stops there, else starts the
@@ -475,7 +491,7 @@ impl<T: ServerTransport> Server<'_, T> {
 
     /// Tops up one ready peer to its target of tasks in flight.
     fn fill(&mut self, peer: PeerId) {
-        if self.first_ready.is_none() {
+        if self.first_ready.is_none() || self.draining {
             return;
         }
         let threads = self.threads;
