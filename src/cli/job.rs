@@ -258,8 +258,13 @@ impl Job {
                 load,
                 interrupt: interrupt_flag(),
                 resume: self.resume.clone(),
-                on_write: Box::new(move |secs: f64| {
-                    bar2.set_message(format!("checkpoint written in {secs:.2} s"));
+                on_write: Box::new(move |secs: f64, bytes: u64| {
+                    bar2.suspend(|| {
+                        eprintln!(
+                            "distray: checkpoint written in {secs:.3} s ({:.1} MB)",
+                            bytes as f64 / 1e6
+                        )
+                    });
                 }),
             }),
         }
@@ -333,7 +338,7 @@ struct WatchCheckpoint {
     load: Load,
     interrupt: std::sync::Arc<std::sync::atomic::AtomicBool>,
     resume: Option<crate::dist::checkpoint::Checkpoint>,
-    on_write: Box<dyn Fn(f64)>,
+    on_write: Box<dyn Fn(f64, u64)>,
 }
 
 impl Watch {

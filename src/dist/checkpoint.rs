@@ -16,21 +16,21 @@
 //! per pass into f64 exactly, so the result does not depend on where the render stopped.
 //!
 //! The file: `DISTRAYCKPT\n` (12 bytes), a u16 format version, the body's length (u64) and
-//! its SHA-256, then the body. It is written to `FILE.tmp`, fsynced, and renamed over `FILE`
+//! its CRC-32 (u32; a checksum against damage, not an adversary, and fast on 400 MB), then
+//! the body. It is written to `FILE.tmp`, fsynced, and renamed over `FILE`
 //! (then the directory is fsynced), so a crash while writing leaves the previous checkpoint
 //! whole. Reading checks every length and the checksum before it trusts a byte.
 use super::protocol::{self, Load, Message};
 use super::wire::{Reader, Writer};
 use crate::render::Film;
 use crate::render::film::PixelSum;
-use sha2::{Digest, Sha256};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 12] = b"DISTRAYCKPT\n";
 /// The checkpoint format's own version.
 pub const FORMAT: u16 = 1;
-const HEADER: usize = 12 + 2 + 8 + 32;
+const HEADER: usize = 12 + 2 + 8 + 4;
 
 /// A render's progress (see the module doc).
 #[derive(Clone, Debug, PartialEq)]
@@ -100,7 +100,7 @@ impl Checkpoint {
         out.extend_from_slice(MAGIC);
         out.extend_from_slice(&FORMAT.to_le_bytes());
         out.extend_from_slice(&(body.len() as u64).to_le_bytes());
-        out.extend_from_slice(&Sha256::digest(&body));
+        out.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
         out.extend_from_slice(&body);
         out
     }
@@ -138,7 +138,7 @@ impl Checkpoint {
                 body.len()
             )));
         }
-        if Sha256::digest(body).as_slice() != &bytes[22..54] {
+        if crc32fast::hash(body).to_le_bytes() != bytes[22..26] {
             return Err(damaged("the checksum does not match the contents".into()));
         }
         let bad = |e: protocol::DecodeError| damaged(e.to_string());
@@ -214,12 +214,14 @@ impl Checkpoint {
         Checkpoint::decode(path, &bytes)
     }
 
-    /// Writes atomically (see the module doc).
-    pub fn write(&self, path: &Path) -> Result<(), CheckpointError> {
-        write_atomically(path, &self.encode()).map_err(|source| CheckpointError::Write {
+    /// Writes atomically (see the module doc); returns the file's size.
+    pub fn write(&self, path: &Path) -> Result<u64, CheckpointError> {
+        let bytes = self.encode();
+        write_atomically(path, &bytes).map_err(|source| CheckpointError::Write {
             path: path.to_path_buf(),
             source,
-        })
+        })?;
+        Ok(bytes.len() as u64)
     }
 
     /// Refuses a checkpoint taken from another render than `load` with `pass_ends`, naming
@@ -374,6 +376,32 @@ mod tests {
                 assert!(e.to_string().contains("checksum"), "{i}: {e}");
             }
         }
+    }
+
+    /// A checkpoint written by another protocol version (well formed, checksum right) is
+    /// refused as such.
+    #[test]
+    fn another_protocol_version_is_refused() {
+        let mut bytes = sample().encode();
+        // The body starts with the Load's length (u64), then the Load: its u16 version first.
+        let at = HEADER + 8;
+        assert_eq!(
+            u16::from_le_bytes([bytes[at], bytes[at + 1]]),
+            protocol::VERSION
+        );
+        bytes[at..at + 2].copy_from_slice(&(protocol::VERSION + 1).to_le_bytes());
+        let sum = crc32fast::hash(&bytes[HEADER..]).to_le_bytes();
+        bytes[22..26].copy_from_slice(&sum);
+        let e = Checkpoint::decode(Path::new("c.ckpt"), &bytes).unwrap_err();
+        assert!(matches!(e, CheckpointError::Mismatch { .. }), "{e}");
+        assert!(
+            e.to_string().contains(&format!(
+                "written by protocol version {}; this distray speaks {}",
+                protocol::VERSION + 1,
+                protocol::VERSION
+            )),
+            "{e}"
+        );
     }
 
     #[test]
