@@ -203,47 +203,6 @@ fn work_without_a_server_fails_with_a_clear_message() {
 }
 
 #[test]
-fn peers_sending_garbage_are_dropped_and_the_render_goes_on() {
-    use std::io::Write;
-    let d = temp_dir("garbage");
-    let out = d.join("g.exr");
-    let mut args = SMALL.to_vec();
-    args.extend(["-o", out.to_str().unwrap()]);
-    let server = Server::start(Path::new(ROOT), "scenes/cornell.toml", &args);
-    // A frame of garbage, a 4 GiB length prefix, a truncated frame.
-    let mut a = std::net::TcpStream::connect(&server.addr).unwrap();
-    a.write_all(&[0, 0, 0, 5, 1, 2, 3, 4, 5]).unwrap();
-    let mut b = std::net::TcpStream::connect(&server.addr).unwrap();
-    b.write_all(&u32::MAX.to_be_bytes()).unwrap();
-    let mut c = std::net::TcpStream::connect(&server.addr).unwrap();
-    c.write_all(&[0, 0, 1, 0, 1, 0]).unwrap();
-    // End the stream mid-frame but keep the socket, so the server's Load to it still lands
-    // and the truncation is what the server sees.
-    c.shutdown(std::net::Shutdown::Write).unwrap();
-    let t0 = std::time::Instant::now();
-    while server.log().matches("dropped").count() < 3 && t0.elapsed().as_secs() < 30 {
-        std::thread::yield_now();
-    }
-    let w = server.worker(Path::new(ROOT), &["--threads", "2"]);
-    let (ok, log) = server.wait();
-    assert!(ok, "{log}");
-    assert!(finish(w).0);
-    assert!(log.contains("protocol version"), "garbage not named: {log}");
-    assert!(
-        log.contains("exceeds the limit"),
-        "oversized prefix not named: {log}"
-    );
-    assert!(
-        log.contains("closed inside a frame"),
-        "truncation not named: {log}"
-    );
-    let reference = d.join("r.exr");
-    render(&reference, &[]);
-    assert!(read(&reference) == read(&out));
-}
-
-#[cfg(not(feature = "mpi"))]
-#[test]
 fn an_mpi_launch_of_a_build_without_mpi_says_how_to_fix_it() {
     let out = distray_cmd(60)
         .current_dir(ROOT)

@@ -1,7 +1,7 @@
 //! What `render` and `serve` share: the scene and render flags, loading and checking the job,
 //! the progress bar, and writing the image and statistics.
 use crate::dist::Load;
-use crate::dist::hash::{hash_files, wire_path};
+use crate::dist::hash::{hash_files_named, wire_path};
 use crate::dist::passes::{PassRecord, StopRule};
 use crate::dist::report::{DistReport, TaskRecord};
 use crate::dist::server::{CheckpointPlan, ServeOptions};
@@ -9,7 +9,7 @@ use crate::image::{RgbImage, read_image, write_image};
 use crate::render::error::error_against;
 use crate::render::{Film, RenderStats, Settings};
 use crate::scene::desc::IntegratorKind;
-use crate::scene::{Camera, LoadedScene, load_scene};
+use crate::scene::{Camera, LoadedScene, Root, load_scene_in};
 use anyhow::{Context, Result, bail};
 use std::path::PathBuf;
 
@@ -104,11 +104,19 @@ pub struct Job {
     pub load_seconds: f64,
     /// The checkpoint to resume from, checked against this job.
     pub resume: Option<crate::dist::checkpoint::Checkpoint>,
+    /// The folder the job's files are confined to (`serve --root`): `Load` then names them
+    /// relative to it.
+    pub root: Option<Root>,
 }
 
 impl Job {
     /// Checks the flags, loads the scene and camera, and settles the settings.
     pub fn prepare(args: &JobArgs) -> Result<Job> {
+        Job::prepare_in(args, None)
+    }
+
+    /// As [`prepare`](Self::prepare), reading only files inside `root` when given.
+    pub fn prepare_in(args: &JobArgs, root: Option<Root>) -> Result<Job> {
         let ext = args
             .output
             .extension()
@@ -121,7 +129,7 @@ impl Job {
             );
         }
         let start = std::time::Instant::now();
-        let loaded = load_scene(&args.scene, args.camera.as_deref())?;
+        let loaded = load_scene_in(&args.scene, args.camera.as_deref(), root.as_ref())?;
         loaded.print_warnings();
         let mut settings = Settings::from_scene(&loaded.defaults);
         if args.preview {
@@ -189,6 +197,7 @@ impl Job {
             camera,
             load_seconds: 0.0,
             resume: None,
+            root,
         };
         if let Some(path) = &args.resume {
             let ck = crate::dist::checkpoint::Checkpoint::read(path)?;
@@ -210,12 +219,17 @@ impl Job {
     }
 
     /// The `Load` message: paths as this process sees them, and every file's hash.
+    /// With a root, paths are relative to it.
     pub fn load_message(&self) -> Result<Load> {
-        let files = hash_files(self.loaded.files.iter().map(PathBuf::as_path))
+        let name = |p: &std::path::Path| match &self.root {
+            Some(r) => r.wire(p),
+            None => Ok(wire_path(p)),
+        };
+        let files = hash_files_named(self.loaded.files.iter().map(PathBuf::as_path), name)
             .map_err(anyhow::Error::msg)?;
         Ok(Load {
-            scene: wire_path(&self.loaded.scene_path),
-            camera: wire_path(&self.loaded.camera_path),
+            scene: name(&self.loaded.scene_path).map_err(anyhow::Error::msg)?,
+            camera: name(&self.loaded.camera_path).map_err(anyhow::Error::msg)?,
             settings: self.settings,
             files,
         })
@@ -357,8 +371,18 @@ impl Watch {
                 resume: c.resume.clone(),
                 on_write: &*c.on_write,
             }),
+            task_timeout: None,
+            worker_wait: None,
         }
     }
+}
+
+/// A flag of seconds, checked: finite and not negative.
+pub fn seconds_flag(flag: &str, v: f64) -> Result<std::time::Duration> {
+    if !(v.is_finite() && v >= 0.0) {
+        bail!("{flag} must be a number of seconds, not {v}");
+    }
+    Ok(std::time::Duration::from_secs_f64(v))
 }
 
 /// A flag that SIGUSR1 and SIGTERM set (once per process): the server then writes a

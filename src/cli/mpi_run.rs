@@ -45,7 +45,7 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
         let threads = threads.unwrap_or_else(|| launch::default_threads(mpi.workers_here()));
         let mut link = mpi.link();
         let (tx, rx) = std::sync::mpsc::channel();
-        match run_worker(&mut link, &tx, &rx, &FromDisk, threads) {
+        match run_worker(&mut link, &tx, &rx, &FromDisk { root: None }, threads) {
             Ok(()) => Ok(()),
             // Rank 0 has reported it and renders on without this rank. Exit 0: a non-zero
             // status would make mpirun kill the whole job, rank 0's render with it.

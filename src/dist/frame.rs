@@ -28,6 +28,15 @@ pub fn write_message(w: &mut impl Write, msg: &Message) -> io::Result<usize> {
     Ok(buf.len())
 }
 
+/// Writes a raw payload as one frame (the handshake's, which are not messages).
+pub fn write_frame(w: &mut impl Write, payload: &[u8]) -> io::Result<usize> {
+    let mut buf = Vec::with_capacity(4 + payload.len());
+    buf.extend_from_slice(&(payload.len() as u32).to_be_bytes());
+    buf.extend_from_slice(payload);
+    w.write_all(&buf)?;
+    Ok(buf.len())
+}
+
 /// Reads one frame's payload; `Closed` on a clean end of stream between frames.
 pub fn read_frame(r: &mut impl Read, limit: usize) -> Result<Vec<u8>, FrameError> {
     let mut header = [0u8; 4];

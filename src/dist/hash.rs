@@ -31,9 +31,17 @@ pub fn wire_path(path: &Path) -> String {
 
 /// Hashes every file, each listed once, in order.
 pub fn hash_files<'a>(paths: impl IntoIterator<Item = &'a Path>) -> Result<Vec<FileHash>, String> {
+    hash_files_named(paths, |p| Ok(wire_path(p)))
+}
+
+/// As [`hash_files`], each named on the wire by `name`.
+pub fn hash_files_named<'a>(
+    paths: impl IntoIterator<Item = &'a Path>,
+    name: impl Fn(&Path) -> Result<String, String>,
+) -> Result<Vec<FileHash>, String> {
     let mut out: Vec<FileHash> = Vec::new();
     for p in paths {
-        let path = wire_path(p);
+        let path = name(p)?;
         if out.iter().any(|f| f.path == path) {
             continue;
         }

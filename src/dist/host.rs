@@ -22,3 +22,9 @@ pub fn host_name() -> String {
         .and_then(|h| h.into_string().ok())
         .unwrap_or_else(|| "?".into())
 }
+
+/// The process's peak resident memory so far (getrusage's maxrss), in bytes.
+pub fn peak_rss_bytes() -> u64 {
+    nix::sys::resource::getrusage(nix::sys::resource::UsageWho::RUSAGE_SELF)
+        .map_or(0, |u| u.max_rss().max(0) as u64 * 1024)
+}

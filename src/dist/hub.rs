@@ -3,7 +3,8 @@
 use super::protocol::Message;
 use super::transport::{PeerId, ServerEvent, Traffic, TransportError};
 use std::collections::HashMap;
-use std::sync::mpsc::{Receiver, Sender};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender};
+use std::time::{Duration, Instant};
 
 /// How the server reaches one peer.
 pub trait PeerSender: Send {
@@ -51,14 +52,26 @@ impl<S: PeerSender> Hub<S> {
         )
     }
 
-    /// Blocks on the channel; no polling.
-    pub fn next_event(&mut self) -> Result<ServerEvent, TransportError> {
+    /// Blocks on the channel, for at most `timeout` if given; no polling.
+    pub fn next_event(
+        &mut self,
+        timeout: Option<Duration>,
+    ) -> Result<Option<ServerEvent>, TransportError> {
+        let gone = || TransportError::Other("every connection thread has ended".into());
+        let deadline = timeout.map(|t| Instant::now() + t);
         loop {
-            let ev = self
-                .rx
-                .recv()
-                .map_err(|_| TransportError::Other("every connection thread has ended".into()))?;
-            return Ok(match ev {
+            let ev = match deadline {
+                None => self.rx.recv().map_err(|_| gone())?,
+                Some(d) => match self
+                    .rx
+                    .recv_timeout(d.saturating_duration_since(Instant::now()))
+                {
+                    Ok(ev) => ev,
+                    Err(RecvTimeoutError::Timeout) => return Ok(None),
+                    Err(RecvTimeoutError::Disconnected) => return Err(gone()),
+                },
+            };
+            return Ok(Some(match ev {
                 HubEvent::Joined { peer, name, sender } => {
                     self.peers.insert(peer, sender);
                     ServerEvent::Joined { peer, name }
@@ -76,7 +89,7 @@ impl<S: PeerSender> Hub<S> {
                     }
                     ServerEvent::Left { peer, reason }
                 }
-            });
+            }));
         }
     }
 

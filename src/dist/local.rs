@@ -78,8 +78,11 @@ impl ServerTransport for LocalServer {
     fn open_membership(&self) -> bool {
         false
     }
-    fn next_event(&mut self) -> Result<ServerEvent, TransportError> {
-        self.hub.next_event()
+    fn next_event(
+        &mut self,
+        timeout: Option<std::time::Duration>,
+    ) -> Result<Option<ServerEvent>, TransportError> {
+        self.hub.next_event(timeout)
     }
     fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError> {
         self.hub.send(peer, msg)

@@ -10,6 +10,7 @@
 //! renders take one code path and give one image, bit for bit.
 pub mod checkpoint;
 pub mod frame;
+pub mod handshake;
 pub mod hash;
 pub mod host;
 mod hub;
@@ -24,6 +25,7 @@ mod run;
 pub mod schedule;
 pub mod server;
 pub mod tcp;
+pub mod token;
 pub mod transport;
 pub mod wire;
 pub mod worker;

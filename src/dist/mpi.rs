@@ -27,7 +27,7 @@ use mpi::traits::*;
 use std::collections::{HashSet, VecDeque};
 use std::sync::OnceLock;
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Server's cap on the sleep between probes.
 const SERVER_CAP: Duration = Duration::from_micros(200);
@@ -127,13 +127,22 @@ fn spin_wait() -> bool {
     std::env::var("DISTRAY_MPI_WAIT").is_ok_and(|v| v == "spin")
 }
 
-/// Probes until `probe` finds a message, sleeping between tries with a doubling pause.
-fn wait_for<T>(mut probe: impl FnMut() -> Option<T>, cap: Duration) -> T {
+/// Probes until `probe` finds a message, sleeping between tries with a doubling pause;
+/// gives up with `None` after `timeout`.
+fn wait_for<T>(
+    mut probe: impl FnMut() -> Option<T>,
+    cap: Duration,
+    timeout: Option<Duration>,
+) -> Option<T> {
     let mut pause = Duration::from_micros(5);
     let mut tries = 0u32;
+    let deadline = timeout.map(|t| Instant::now() + t);
     loop {
         if let Some(x) = probe() {
-            return x;
+            return Some(x);
+        }
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            return None;
         }
         tries += 1;
         if tries > SPINS {
@@ -183,19 +192,25 @@ impl ServerTransport for MpiServer<'_> {
     fn open_membership(&self) -> bool {
         false
     }
-    fn next_event(&mut self) -> Result<ServerEvent, TransportError> {
+    fn next_event(
+        &mut self,
+        timeout: Option<Duration>,
+    ) -> Result<Option<ServerEvent>, TransportError> {
         if let Some(peer) = self.pending.pop_front() {
-            return Ok(ServerEvent::Joined {
+            return Ok(Some(ServerEvent::Joined {
                 peer,
                 name: format!("rank {peer}"),
-            });
+            }));
         }
         loop {
             let any = self.world.any_process();
-            let (msg, status) = if self.spin {
+            let (msg, status) = if self.spin && timeout.is_none() {
                 any.matched_probe()
             } else {
-                wait_for(|| any.immediate_matched_probe(), SERVER_CAP)
+                match wait_for(|| any.immediate_matched_probe(), SERVER_CAP, timeout) {
+                    Some(m) => m,
+                    None => return Ok(None),
+                }
             };
             let (bytes, _) = (msg, status).matched_receive_vec::<u8>();
             let peer = status.source_rank() as PeerId;
@@ -203,10 +218,10 @@ impl ServerTransport for MpiServer<'_> {
             if self.dropped.contains(&peer) {
                 continue;
             }
-            return Ok(match decode(&bytes, status) {
+            return Ok(Some(match decode(&bytes, status) {
                 Ok(msg) => ServerEvent::Message { peer, msg },
                 Err(reason) => ServerEvent::Left { peer, reason },
-            });
+            }));
         }
     }
     fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError> {

@@ -84,10 +84,19 @@ pub struct DistReport {
     pub bytes_sent: u64,
     pub bytes_received: u64,
     pub tasks: u64,
-    /// Tasks handed out again because their worker left or failed.
+    /// Tasks handed out again because their worker left, failed, broke the protocol or
+    /// stalled past the task timeout.
     pub requeued_tasks: u64,
     /// Workers dropped: they failed, left mid-render or broke the protocol.
     pub dropped_workers: Vec<String>,
+    /// Workers whose tasks were reassigned after the task timeout (once per stall).
+    pub stalled_workers: Vec<String>,
+    /// Results that came for tasks already reassigned: ignored, never merged twice.
+    pub late_results: u64,
+    /// TCP connections refused before they were workers (failed or timed-out handshakes).
+    pub refused_connections: u64,
+    /// The server process's peak resident memory, in bytes.
+    pub server_peak_rss_bytes: u64,
     pub workers: Vec<WorkerStats>,
     /// Every finished task (written by `--task-log`, not part of `--stats`).
     #[serde(skip)]

@@ -14,7 +14,7 @@ use super::schedule::Scheduler;
 use super::transport::{PeerId, ServerEvent, ServerTransport};
 use crate::render::Film;
 use crate::render::error::{REL_EPSILON, estimated_rel_mse, mean_and_variance};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -24,6 +24,15 @@ use std::time::{Duration, Instant};
 pub enum ServeError {
     #[error("no worker is left to render{}", list(.0))]
     NoWorkers(Vec<String>),
+    /// No worker was connected for `--worker-wait`.
+    #[error("no worker for {:.0} s (--worker-wait); {}", .seconds, match .checkpoint {
+        Some(p) => format!("the checkpoint {} holds the render, resume it with --resume {}", p.display(), p.display()),
+        None => "the render is lost (checkpoints are off)".to_string(),
+    })]
+    WorkerWait {
+        seconds: f64,
+        checkpoint: Option<PathBuf>,
+    },
     #[error("transport: {0}")]
     Transport(#[from] super::transport::TransportError),
     #[error(transparent)]
@@ -60,9 +69,31 @@ struct Peer {
     name: String,
     threads: u32,
     ready_at: Option<Instant>,
-    in_flight: HashMap<u64, Task>,
+    /// Tasks handed out and not yet back, with when they were sent.
+    in_flight: HashMap<u64, (Task, Instant)>,
     stats: WorkerStats,
+    /// When it last sent anything, or was given work while it had none.
+    last_heard: Instant,
+    /// It held tasks and said nothing for the task timeout: they went to others, and it gets
+    /// no more until it speaks again.
+    stalled: bool,
+    /// Tasks taken from it when it stalled: a result for one is late, ignored and counted.
+    taken: HashSet<u64>,
+    /// Tasks whose results it returned: a second result for one is a protocol violation.
+    returned: HashSet<u64>,
 }
+
+/// Most render threads a worker may claim; more is a lie that would hand it the frame.
+pub const MAX_WORKER_THREADS: u32 = 4096;
+
+/// The task timeout when none is given: this many median task times, and at least
+/// [`MIN_TASK_TIMEOUT`].
+const TIMEOUT_TASKS: f64 = 10.0;
+pub const MIN_TASK_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// How often the server loop wakes, at most, when it has checkpoints to write on a signal
+/// and nothing else happens: the signal handler only sets a flag.
+const SIGNAL_CHECK: Duration = Duration::from_secs(1);
 
 impl Peer {
     fn target(&self) -> usize {
@@ -83,6 +114,12 @@ pub struct ServeOptions<'a> {
     pub on_pass: &'a dyn Fn(&PassRecord),
     /// Write checkpoints, and maybe resume from one.
     pub checkpoint: Option<CheckpointPlan<'a>>,
+    /// A worker that holds tasks and sends nothing for this long is stalled and its tasks are
+    /// reassigned; `None`: [`TIMEOUT_TASKS`] median task times, at least [`MIN_TASK_TIMEOUT`].
+    pub task_timeout: Option<Duration>,
+    /// With no worker connected for this long, stop (with a checkpoint if there are any);
+    /// `None`: wait for ever. Only where workers can join (TCP).
+    pub worker_wait: Option<Duration>,
 }
 
 impl<'a> ServeOptions<'a> {
@@ -99,6 +136,8 @@ impl<'a> ServeOptions<'a> {
             progress,
             on_pass: &|_| {},
             checkpoint: None,
+            task_timeout: None,
+            worker_wait: None,
         }
     }
 }
@@ -135,7 +174,17 @@ struct Server<'a, T: ServerTransport> {
     writing: Option<std::thread::JoinHandle<Result<(u64, f64), CheckpointError>>>,
     /// Render seconds, rays, NaN samples and tasks before a resume.
     before: (f64, u64, u64, u64),
+    /// Recent task times (the worker's busy time, capped by the time since it was sent), and
+    /// the task timeout they give.
+    task_times: Vec<f32>,
+    task_times_seen: u64,
+    task_timeout: Duration,
+    /// Since when no worker has been connected.
+    empty_since: Option<Instant>,
 }
+
+/// Task times kept for the median.
+const TASK_TIMES: usize = 1024;
 
 /// Renders the frame described by `load` on whatever workers the transport brings, in one
 /// pass or progressively (`opts.stop`), reporting through `opts`.
@@ -200,6 +249,10 @@ pub fn serve<T: ServerTransport>(
         draining: false,
         writing: None,
         before,
+        task_times: Vec::new(),
+        task_times_seen: 0,
+        task_timeout: opts.task_timeout.unwrap_or(MIN_TASK_TIMEOUT),
+        empty_since: Some(start),
     };
     let mut result = server.run();
     // A background checkpoint must be on disk (or have failed) before the caller goes on:
@@ -234,6 +287,8 @@ pub fn serve<T: ServerTransport>(
     report.bytes_received = traffic.received;
     report.server_cpu_seconds =
         host::thread_seconds() - cpu_start + server.transport.helper_cpu_seconds();
+    report.refused_connections = server.transport.refused_connections();
+    report.server_peak_rss_bytes = host::peak_rss_bytes();
     Ok((server.film, report))
 }
 
@@ -269,9 +324,12 @@ impl<T: ServerTransport> Server<'_, T> {
                 eprintln!("distray: waiting for workers");
                 waiting_said = true;
             }
-            match self.transport.next_event()? {
-                ServerEvent::Joined { peer, name } => {
+            let wake = self.wake_in();
+            match self.transport.next_event(wake)? {
+                None => {}
+                Some(ServerEvent::Joined { peer, name }) => {
                     waiting_said = false;
+                    self.empty_since = None;
                     self.peers.insert(
                         peer,
                         Peer {
@@ -280,6 +338,10 @@ impl<T: ServerTransport> Server<'_, T> {
                             ready_at: None,
                             in_flight: HashMap::new(),
                             stats: WorkerStats::default(),
+                            last_heard: Instant::now(),
+                            stalled: false,
+                            taken: HashSet::new(),
+                            returned: HashSet::new(),
                         },
                     );
                     if let Err(e) = self
@@ -289,13 +351,116 @@ impl<T: ServerTransport> Server<'_, T> {
                         self.drop_peer(peer, &format!("cannot send Load: {e}"));
                     }
                 }
-                ServerEvent::Left { peer, reason } => self.lost(peer, &reason),
-                ServerEvent::Message { peer, msg } => self.on_message(peer, msg),
+                Some(ServerEvent::Left { peer, reason }) => self.lost(peer, &reason),
+                Some(ServerEvent::Message { peer, msg }) => self.on_message(peer, msg),
             }
+            self.find_stalls();
+            self.check_worker_wait()?;
             self.maybe_checkpoint()?;
             if self.peers.is_empty() && !self.transport.open_membership() {
                 return Err(ServeError::NoWorkers(self.report.dropped_workers.clone()));
             }
+        }
+    }
+
+    /// How long the loop may block: until the first stall, the end of `--worker-wait`, a due
+    /// checkpoint or the next look at the signal flag, whichever comes first; `None` if
+    /// nothing is timed.
+    fn wake_in(&self) -> Option<Duration> {
+        let now = Instant::now();
+        let mut at: Option<Instant> = None;
+        let mut upto = |t: Instant| at = Some(at.map_or(t, |a| a.min(t)));
+        for p in self.peers.values() {
+            if !p.stalled && !p.in_flight.is_empty() {
+                upto(p.last_heard + self.task_timeout);
+            }
+        }
+        if let (Some(since), Some(wait)) = (self.empty_since, self.opts.worker_wait)
+            && self.transport.open_membership()
+        {
+            upto(since + wait);
+        }
+        if let Some(plan) = &self.opts.checkpoint {
+            upto(now + SIGNAL_CHECK);
+            if let (Some(due), Some(_)) = (self.next_checkpoint, plan.every) {
+                upto(due);
+            }
+        }
+        at.map(|t| t.saturating_duration_since(now))
+    }
+
+    /// Workers that hold tasks and have said nothing for the task timeout: their tasks go
+    /// back to the queue, and a result that still comes for one is late and ignored.
+    fn find_stalls(&mut self) {
+        let now = Instant::now();
+        let timeout = self.task_timeout;
+        let mut any = false;
+        for p in self.peers.values_mut() {
+            if p.stalled || p.in_flight.is_empty() || now < p.last_heard + timeout {
+                continue;
+            }
+            eprintln!(
+                "distray: worker {}: no answer for {:.1} s with {} tasks in flight; they go to other workers",
+                p.name,
+                (now - p.last_heard).as_secs_f64(),
+                p.in_flight.len()
+            );
+            p.stalled = true;
+            self.report.stalled_workers.push(p.name.clone());
+            for (id, (task, _)) in p.in_flight.drain() {
+                p.taken.insert(id);
+                self.report.requeued_tasks += 1;
+                self.sched.requeue(task);
+            }
+            any = true;
+        }
+        if any {
+            self.fill_all();
+        }
+    }
+
+    /// With no worker connected for `--worker-wait`: a checkpoint, and an error.
+    fn check_worker_wait(&mut self) -> Result<(), ServeError> {
+        if !self.peers.is_empty() {
+            self.empty_since = None;
+            return Ok(());
+        }
+        let since = *self.empty_since.get_or_insert_with(Instant::now);
+        let Some(wait) = self.opts.worker_wait else {
+            return Ok(());
+        };
+        if !self.transport.open_membership() || since.elapsed() < wait {
+            return Ok(());
+        }
+        let checkpoint = match self.opts.checkpoint {
+            Some(_) => match self.write_checkpoint()? {
+                ServeError::Interrupted { path, .. } => Some(path),
+                _ => None,
+            },
+            None => None,
+        };
+        Err(ServeError::WorkerWait {
+            seconds: wait.as_secs_f64(),
+            checkpoint,
+        })
+    }
+
+    /// Records a task's time, and every 64 tasks recomputes the task timeout from the
+    /// median (unless one was given).
+    fn observe_task_time(&mut self, seconds: f64) {
+        let v = seconds as f32;
+        if self.task_times.len() < TASK_TIMES {
+            self.task_times.push(v);
+        } else {
+            self.task_times[(self.task_times_seen % TASK_TIMES as u64) as usize] = v;
+        }
+        self.task_times_seen += 1;
+        if self.opts.task_timeout.is_none() && self.task_times_seen % 64 == 1 {
+            let mut t = self.task_times.clone();
+            let mid = t.len() / 2;
+            let (_, median, _) = t.select_nth_unstable_by(mid, f32::total_cmp);
+            let auto = Duration::from_secs_f64(TIMEOUT_TASKS * *median as f64);
+            self.task_timeout = auto.max(MIN_TASK_TIMEOUT);
         }
     }
 
@@ -441,7 +606,15 @@ impl<T: ServerTransport> Server<'_, T> {
         let Some(p) = self.peers.get_mut(&peer) else {
             return;
         };
+        p.last_heard = Instant::now();
         match msg {
+            Message::Loaded(l) if p.ready_at.is_none() && l.threads > MAX_WORKER_THREADS => {
+                let why = format!(
+                    "it claims {} render threads (at most {MAX_WORKER_THREADS})",
+                    l.threads
+                );
+                self.drop_peer(peer, &why);
+            }
             Message::Loaded(l) if p.ready_at.is_none() => {
                 let now = Instant::now();
                 p.ready_at = Some(now);
@@ -456,21 +629,58 @@ impl<T: ServerTransport> Server<'_, T> {
                     self.fill(peer);
                 }
             }
-            Message::Traced(t) => match p.in_flight.remove(&t.task) {
-                Some(task) if task.rect == t.rect && task.samples == t.samples => {
-                    self.accept(peer, &t);
-                    self.fill(peer);
-                }
-                Some(task) => {
-                    p.in_flight.insert(task.id, task);
-                    let why = format!("result for task {} does not match the task", t.task);
-                    self.drop_peer(peer, &why);
-                }
-                None => {
-                    let why = format!("result for task {}, which it was not given", t.task);
-                    self.drop_peer(peer, &why);
-                }
-            },
+            Message::Traced(t) if p.taken.remove(&t.task) => {
+                // It stalled, and this task went to another worker: not merged twice.
+                eprintln!(
+                    "distray: worker {}: late result for task {} ignored (it was reassigned)",
+                    p.name, t.task
+                );
+                self.report.late_results += 1;
+                p.stalled = false;
+                self.fill(peer);
+            }
+            Message::Traced(t) => {
+                let why = match p.in_flight.get(&t.task) {
+                    None if p.returned.contains(&t.task) => {
+                        format!("a second result for task {}", t.task)
+                    }
+                    None => format!("a result for task {}, which it was not given", t.task),
+                    Some((task, _)) if task.rect != t.rect => format!(
+                        "a result for task {} covers {}x{} pixels at ({}, {}), the task {}x{} at ({}, {})",
+                        t.task,
+                        t.rect.w,
+                        t.rect.h,
+                        t.rect.x,
+                        t.rect.y,
+                        task.rect.w,
+                        task.rect.h,
+                        task.rect.x,
+                        task.rect.y
+                    ),
+                    Some((task, _)) if task.samples != t.samples => format!(
+                        "a result for task {} has samples {}..{}, the task {}..{}",
+                        t.task,
+                        t.samples.start,
+                        t.samples.end,
+                        task.samples.start,
+                        task.samples.end
+                    ),
+                    Some(_) => match bad_colour(&t) {
+                        Some(why) => why,
+                        None => {
+                            let (_, sent) = p.in_flight.remove(&t.task).expect("checked");
+                            p.returned.insert(t.task);
+                            p.stalled = false;
+                            let busy = t.stats.busy_seconds.min(sent.elapsed().as_secs_f64());
+                            self.observe_task_time(busy);
+                            self.accept(peer, &t);
+                            self.fill(peer);
+                            return;
+                        }
+                    },
+                };
+                self.drop_peer(peer, &why);
+            }
             Message::Failed { reason } => {
                 let _ = self.transport.send(peer, &Message::Quit);
                 self.drop_peer(peer, &reason);
@@ -551,14 +761,19 @@ impl<T: ServerTransport> Server<'_, T> {
             let Some(p) = self.peers.get_mut(&peer) else {
                 return;
             };
-            if p.ready_at.is_none() || p.in_flight.len() >= p.target() {
+            if p.ready_at.is_none() || p.stalled || p.in_flight.len() >= p.target() {
                 return;
             }
             let Some(task) = self.sched.next(threads) else {
                 return;
             };
             let msg = Message::Trace(task.clone());
-            p.in_flight.insert(task.id, task);
+            let now = Instant::now();
+            if p.in_flight.is_empty() {
+                // Idle until now: its silence counts from here.
+                p.last_heard = now;
+            }
+            p.in_flight.insert(task.id, (task, now));
             if let Err(e) = self.transport.send(peer, &msg) {
                 self.drop_peer(peer, &format!("cannot send a task: {e}"));
                 return;
@@ -595,7 +810,7 @@ impl<T: ServerTransport> Server<'_, T> {
         self.report
             .dropped_workers
             .push(format!("worker {}: {why}", p.name));
-        for (_, task) in p.in_flight.drain() {
+        for (_, (task, _)) in p.in_flight.drain() {
             self.report.requeued_tasks += 1;
             self.sched.requeue(task);
         }
@@ -604,4 +819,26 @@ impl<T: ServerTransport> Server<'_, T> {
             .push(finish_stats(p, self.first_ready.unwrap_or(now), now));
         self.fill_all();
     }
+}
+
+/// Why a result's colours cannot be merged: NaN, infinite or negative sums (a renderer's
+/// samples are finite and non-negative; the worker replaces bad ones by zero and counts them).
+fn bad_colour(t: &Traced) -> Option<String> {
+    let w = t.rect.w.max(1) as usize;
+    let bad = |v: &[f32; 3]| v.iter().any(|c| !c.is_finite() || *c < 0.0);
+    let at = t
+        .sum
+        .iter()
+        .position(bad)
+        .or_else(|| t.sum_sq.iter().position(bad))?;
+    let (x, y) = (t.rect.x as usize + at % w, t.rect.y as usize + at / w);
+    let v = if bad(&t.sum[at]) {
+        t.sum[at]
+    } else {
+        t.sum_sq[at]
+    };
+    Some(format!(
+        "a result for task {} has the colour {:?} at pixel ({x}, {y})",
+        t.task, v
+    ))
 }

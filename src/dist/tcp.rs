@@ -1,21 +1,122 @@
 //! The TCP transport: length-prefixed frames over blocking sockets with TCP_NODELAY.
 //!
-//! The server has an accept thread and one reader thread per connection; they post to the
-//! server loop's channel, and the loop writes answers straight to the sockets. Nothing polls
-//! and nothing sleeps: every thread blocks in `accept`, `read` or `recv`.
-use super::frame::{FrameError, read_message, write_message};
+//! The server has an accept thread and one thread per connection. A connection's thread
+//! first runs the [`handshake`](super::handshake) (version check and HMAC challenge–response)
+//! under a deadline, and only then announces the worker to the server loop and posts its
+//! frames to the loop's channel; the loop writes answers straight to the sockets. Nothing
+//! polls and nothing sleeps: every thread blocks in `accept`, `read` or `recv`.
+//!
+//! Hostile peers are bounded: at most [`MAX_PENDING`] connections may be in their
+//! handshake at once, a handshake must finish within the peer timeout, and so must every
+//! frame once its first byte has arrived (a slowloris peer is dropped, and in any case blocks
+//! only its own thread). Writes time out too, so a peer that stops reading cannot block the
+//! server loop. A frame's length is checked against the limit before anything is allocated.
+use super::frame::{FrameError, read_frame, read_message, write_frame, write_message};
+use super::handshake::{MAX_HANDSHAKE_FRAME, ServerHandshake, WorkerHandshake};
 use super::host;
 use super::hub::{Hub, HubEvent, PeerSender};
-use super::protocol::Message;
+use super::protocol::{DEFAULT_MAX_FRAME, Message};
+use super::token::Token;
 use super::transport::{
     PeerId, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
 };
-use std::io::BufReader;
+use std::io::{self, BufRead, BufReader, Read};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, Sender};
 use std::time::{Duration, Instant};
+
+/// Most connections allowed in their handshake at once; more are closed on arrival.
+pub const MAX_PENDING: usize = 512;
+
+/// The default peer timeout: for a handshake, and for a frame once it has started.
+pub const DEFAULT_PEER_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// How a TCP server or worker treats its peers.
+#[derive(Clone, Debug)]
+pub struct TcpConfig {
+    /// Largest frame accepted, in bytes.
+    pub max_frame: usize,
+    /// The shared secret; required to listen beyond loopback.
+    pub token: Option<Token>,
+    /// A handshake, and a frame once started, must complete within this.
+    pub peer_timeout: Duration,
+}
+
+impl Default for TcpConfig {
+    fn default() -> Self {
+        TcpConfig {
+            max_frame: DEFAULT_MAX_FRAME,
+            token: None,
+            peer_timeout: DEFAULT_PEER_TIMEOUT,
+        }
+    }
+}
+
+/// A socket read with an optional deadline, applied as the socket's read timeout.
+struct Timed {
+    stream: TcpStream,
+    deadline: Option<Instant>,
+    applied: bool,
+    /// For the error message.
+    timeout: Duration,
+}
+
+impl Timed {
+    fn new(stream: TcpStream, timeout: Duration) -> Self {
+        Timed {
+            stream,
+            deadline: None,
+            applied: false,
+            timeout,
+        }
+    }
+
+    fn expire_in(&mut self, d: Option<Duration>) {
+        self.deadline = d.map(|d| Instant::now() + d);
+    }
+}
+
+impl Read for Timed {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let too_slow = || {
+            io::Error::new(
+                io::ErrorKind::TimedOut,
+                format!(
+                    "no complete frame within {:.1} s (a slow or stalled peer)",
+                    self.timeout.as_secs_f64()
+                ),
+            )
+        };
+        match self.deadline {
+            Some(d) => {
+                let left = d.saturating_duration_since(Instant::now());
+                if left.is_zero() {
+                    return Err(too_slow());
+                }
+                self.stream.set_read_timeout(Some(left))?;
+                self.applied = true;
+            }
+            None if self.applied => {
+                self.stream.set_read_timeout(None)?;
+                self.applied = false;
+            }
+            None => {}
+        }
+        match self.stream.read(buf) {
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
+                Err(too_slow())
+            }
+            r => r,
+        }
+    }
+}
 
 /// The write half of a worker's connection.
 pub struct TcpPeer {
@@ -31,39 +132,58 @@ impl PeerSender for TcpPeer {
     }
 }
 
+/// What the connection threads share with the server.
+struct Shared {
+    stop: AtomicBool,
+    helper_cpu_ns: AtomicU64,
+    pending: AtomicUsize,
+    refused: AtomicU64,
+    config: TcpConfig,
+}
+
 /// The server's end: a listening socket.
 pub struct TcpServer {
     hub: Hub<TcpPeer>,
     addr: SocketAddr,
-    stop: Arc<AtomicBool>,
-    helper_cpu_ns: Arc<AtomicU64>,
+    shared: Arc<Shared>,
     acceptor: Option<std::thread::JoinHandle<()>>,
 }
 
 impl TcpServer {
-    /// Listens on `addr` (`HOST:PORT`; port 0 picks a free one). Frames longer than
-    /// `max_frame` bytes drop their peer before anything is allocated.
-    pub fn bind(addr: &str, max_frame: usize) -> Result<Self, String> {
+    /// Listens on `addr` (`HOST:PORT`; port 0 picks a free one). Beyond loopback a token is
+    /// required: without one anyone who reaches the port could join the render.
+    pub fn bind(addr: &str, config: TcpConfig) -> Result<Self, String> {
         let listener =
             TcpListener::bind(addr).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
-        let addr = listener
+        let local = listener
             .local_addr()
             .map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+        if !local.ip().is_loopback() && config.token.is_none() {
+            return Err(format!(
+                "refusing to listen on {local} without a shared secret: any machine that \
+                 reaches the port could join the render. Pass --token-file FILE or set \
+                 DISTRAY_TOKEN (and give the workers the same), or listen on 127.0.0.1"
+            ));
+        }
         let (hub, tx) = Hub::new();
-        let stop = Arc::new(AtomicBool::new(false));
-        let helper_cpu_ns = Arc::new(AtomicU64::new(0));
+        let shared = Arc::new(Shared {
+            stop: AtomicBool::new(false),
+            helper_cpu_ns: AtomicU64::new(0),
+            pending: AtomicUsize::new(0),
+            refused: AtomicU64::new(0),
+            config,
+        });
         let acceptor = {
-            let (stop, cpu) = (stop.clone(), helper_cpu_ns.clone());
+            let shared = shared.clone();
             std::thread::Builder::new()
                 .name("distray-accept".into())
-                .spawn(move || accept_loop(listener, tx, max_frame, stop, cpu))
+                .spawn(move || accept_loop(listener, tx, shared))
                 .map_err(|e| format!("cannot start the accept thread: {e}"))?
         };
         Ok(TcpServer {
             hub,
-            addr,
-            stop,
-            helper_cpu_ns,
+            addr: local,
+            shared,
             acceptor: Some(acceptor),
         })
     }
@@ -73,16 +193,10 @@ impl TcpServer {
     }
 }
 
-fn accept_loop(
-    listener: TcpListener,
-    tx: Sender<HubEvent<TcpPeer>>,
-    max_frame: usize,
-    stop: Arc<AtomicBool>,
-    cpu: Arc<AtomicU64>,
-) {
+fn accept_loop(listener: TcpListener, tx: Sender<HubEvent<TcpPeer>>, shared: Arc<Shared>) {
     let mut next: PeerId = 1;
     for conn in listener.incoming() {
-        if stop.load(Ordering::SeqCst) {
+        if shared.stop.load(Ordering::SeqCst) {
             return;
         }
         let stream = match conn {
@@ -92,49 +206,119 @@ fn accept_loop(
                 continue;
             }
         };
-        let peer = next;
-        next += 1;
         let name = stream
             .peer_addr()
-            .map_or_else(|_| format!("connection {peer}"), |a| a.to_string());
-        let reader = match stream.set_nodelay(true).and_then(|_| stream.try_clone()) {
-            Ok(r) => r,
-            Err(e) => {
-                eprintln!("distray: {name}: {e}");
-                continue;
-            }
-        };
-        if tx
-            .send(HubEvent::Joined {
-                peer,
-                name,
-                sender: TcpPeer { stream },
-            })
-            .is_err()
-        {
-            return;
+            .map_or_else(|_| format!("connection {next}"), |a| a.to_string());
+        if shared.pending.fetch_add(1, Ordering::SeqCst) >= MAX_PENDING {
+            shared.pending.fetch_sub(1, Ordering::SeqCst);
+            shared.refused.fetch_add(1, Ordering::Relaxed);
+            eprintln!(
+                "distray: {name}: closed at once: {MAX_PENDING} connections are already in their handshake"
+            );
+            continue;
         }
-        let (tx, cpu) = (tx.clone(), cpu.clone());
-        let _ = std::thread::Builder::new()
+        let peer = next;
+        next += 1;
+        let (tx, shared) = (tx.clone(), shared.clone());
+        let spawned = std::thread::Builder::new()
             .name(format!("distray-peer-{peer}"))
-            .spawn(move || read_loop(peer, reader, tx, max_frame, cpu));
+            .stack_size(256 << 10)
+            .spawn(move || connection(peer, name, stream, tx, shared));
+        if let Err(e) = spawned {
+            eprintln!("distray: cannot start a connection thread: {e}");
+        }
     }
 }
 
-/// Reads one connection's frames and posts them to the server loop.
-fn read_loop(
+/// One connection: the handshake, then its frames to the server loop.
+fn connection(
     peer: PeerId,
+    name: String,
     stream: TcpStream,
     tx: Sender<HubEvent<TcpPeer>>,
-    max_frame: usize,
-    cpu: Arc<AtomicU64>,
+    shared: Arc<Shared>,
 ) {
-    let mut r = BufReader::with_capacity(1 << 16, stream);
+    let cfg = &shared.config;
+    let start = host::thread_seconds();
+    let setup = stream
+        .set_nodelay(true)
+        .and_then(|_| stream.set_write_timeout(Some(cfg.peer_timeout)))
+        .and_then(|_| stream.try_clone());
+    let shaken = setup.map_err(|e| e.to_string()).and_then(|reader| {
+        let mut reader = Timed::new(reader, cfg.peer_timeout);
+        reader.expire_in(Some(cfg.peer_timeout));
+        let mut writer = &stream;
+        server_handshake(&mut reader, &mut writer, cfg.token.as_ref())?;
+        reader.expire_in(None);
+        Ok(reader)
+    });
+    shared.pending.fetch_sub(1, Ordering::SeqCst);
+    let cpu = &shared.helper_cpu_ns;
+    cpu.fetch_add(
+        ((host::thread_seconds() - start) * 1e9) as u64,
+        Ordering::Relaxed,
+    );
+    let reader = match shaken {
+        Ok(r) => r,
+        Err(why) => {
+            shared.refused.fetch_add(1, Ordering::Relaxed);
+            eprintln!("distray: connection from {name} refused: {why}");
+            let _ = stream.shutdown(Shutdown::Both);
+            return;
+        }
+    };
+    let sender = TcpPeer { stream };
+    if tx.send(HubEvent::Joined { peer, name, sender }).is_err() {
+        return;
+    }
+    read_loop(peer, reader, &tx, &shared);
+}
+
+/// The server's side of the handshake, over frames.
+fn server_handshake(
+    r: &mut Timed,
+    w: &mut impl io::Write,
+    token: Option<&Token>,
+) -> Result<(), String> {
+    let (hs, hello) = ServerHandshake::start(token).map_err(|e| e.to_string())?;
+    write_frame(w, &hello).map_err(|e| format!("cannot send the handshake: {e}"))?;
+    let reply = read_frame(r, MAX_HANDSHAKE_FRAME).map_err(|e| match e {
+        FrameError::Closed => "it closed the connection during the handshake".to_string(),
+        e => format!("bad handshake: {e}"),
+    })?;
+    match hs.on_reply(&reply) {
+        Ok(accept) => write_frame(w, &accept)
+            .map(|_| ())
+            .map_err(|e| format!("cannot send the handshake: {e}")),
+        Err((e, refuse)) => {
+            let _ = write_frame(w, &refuse);
+            Err(e.to_string())
+        }
+    }
+}
+
+/// Reads one connection's frames and posts them to the server loop. Between frames it may
+/// wait as long as the worker computes; once a frame has started, it must end in time.
+fn read_loop(peer: PeerId, reader: Timed, tx: &Sender<HubEvent<TcpPeer>>, shared: &Shared) {
+    let cfg = &shared.config;
+    let mut r = BufReader::with_capacity(1 << 16, reader);
     let mut last = host::thread_seconds();
     loop {
-        let result = read_message(&mut r, max_frame);
+        r.get_mut().expire_in(None);
+        let started = loop {
+            match r.fill_buf() {
+                Ok([]) => break Err(FrameError::Closed),
+                Ok(_) => break Ok(()),
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => break Err(FrameError::Io(e)),
+            }
+        };
+        r.get_mut().expire_in(Some(cfg.peer_timeout));
+        let result = started.and_then(|_| read_message(&mut r, cfg.max_frame));
         let now = host::thread_seconds();
-        cpu.fetch_add(((now - last) * 1e9) as u64, Ordering::Relaxed);
+        shared
+            .helper_cpu_ns
+            .fetch_add(((now - last) * 1e9) as u64, Ordering::Relaxed);
         last = now;
         let ev = match result {
             Ok((msg, bytes)) => HubEvent::Message { peer, msg, bytes },
@@ -164,8 +348,11 @@ impl ServerTransport for TcpServer {
     fn open_membership(&self) -> bool {
         true
     }
-    fn next_event(&mut self) -> Result<ServerEvent, TransportError> {
-        self.hub.next_event()
+    fn next_event(
+        &mut self,
+        timeout: Option<Duration>,
+    ) -> Result<Option<ServerEvent>, TransportError> {
+        self.hub.next_event(timeout)
     }
     fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError> {
         self.hub.send(peer, msg)
@@ -181,14 +368,17 @@ impl ServerTransport for TcpServer {
         self.hub.quit_latecomers();
     }
     fn helper_cpu_seconds(&self) -> f64 {
-        self.helper_cpu_ns.load(Ordering::Relaxed) as f64 * 1e-9
+        self.shared.helper_cpu_ns.load(Ordering::Relaxed) as f64 * 1e-9
+    }
+    fn refused_connections(&self) -> u64 {
+        self.shared.refused.load(Ordering::Relaxed)
     }
 }
 
 impl TcpServer {
     /// Ends the accept thread: sets the flag and wakes it with a connection of our own.
     fn stop_accepting(&mut self) {
-        if !self.stop.swap(true, Ordering::SeqCst) {
+        if !self.shared.stop.swap(true, Ordering::SeqCst) {
             let woke = TcpStream::connect_timeout(&self.addr, Duration::from_secs(1)).is_ok();
             // Once it has ended, every connection it accepted is in the hub's queue.
             if let (true, Some(t)) = (woke, self.acceptor.take()) {
@@ -210,12 +400,12 @@ pub struct TcpLink {
 }
 
 impl TcpLink {
-    /// Connects to `addr`, retrying for up to `retry` (a server that is still starting); a
-    /// reader thread posts the server's messages to `inbox`.
+    /// Connects to `addr`, retrying for up to `retry` (a server that is still starting), and
+    /// runs the handshake; then a reader thread posts the server's messages to `inbox`.
     pub fn connect(
         addr: &str,
         inbox: Sender<WorkerEvent>,
-        max_frame: usize,
+        config: &TcpConfig,
         retry: Duration,
     ) -> Result<Self, String> {
         let deadline = Instant::now() + retry;
@@ -235,10 +425,17 @@ impl TcpLink {
                 Err(_) => std::thread::sleep(Duration::from_millis(200)),
             }
         };
-        stream
+        let reader = stream
             .set_nodelay(true)
+            .and_then(|_| stream.set_write_timeout(Some(config.peer_timeout)))
+            .and_then(|_| stream.try_clone())
             .map_err(|e| format!("{addr}: {e}"))?;
-        let reader = stream.try_clone().map_err(|e| format!("{addr}: {e}"))?;
+        let mut reader = Timed::new(reader, config.peer_timeout);
+        reader.expire_in(Some(config.peer_timeout));
+        worker_handshake(&mut reader, &mut &stream, config.token.as_ref())
+            .map_err(|e| format!("{addr}: {e}"))?;
+        reader.expire_in(None);
+        let max_frame = config.max_frame;
         std::thread::Builder::new()
             .name("distray-server-reader".into())
             .spawn(move || {
@@ -262,6 +459,33 @@ impl TcpLink {
             .map_err(|e| format!("cannot start the reader thread: {e}"))?;
         Ok(TcpLink { stream })
     }
+}
+
+/// The worker's side of the handshake, over frames.
+fn worker_handshake(
+    r: &mut Timed,
+    w: &mut impl io::Write,
+    token: Option<&Token>,
+) -> Result<(), String> {
+    let frame = |r: &mut Timed| {
+        read_frame(r, MAX_HANDSHAKE_FRAME).map_err(|e| match e {
+            FrameError::Closed => {
+                "the server closed the connection during the handshake".to_string()
+            }
+            e => format!("bad handshake from the server: {e}"),
+        })
+    };
+    let hello = frame(r)?;
+    let (hs, reply) = match WorkerHandshake::on_hello(token, &hello) {
+        Ok(x) => x,
+        Err(e) => {
+            // Tell the server our version, so that it logs the mismatch too.
+            let _ = write_frame(w, &WorkerHandshake::reply_anyway());
+            return Err(e.to_string());
+        }
+    };
+    write_frame(w, &reply).map_err(|e| format!("cannot send the handshake: {e}"))?;
+    hs.on_answer(&frame(r)?).map_err(|e| e.to_string())
 }
 
 impl WorkerLink for TcpLink {

@@ -4,6 +4,7 @@
 //! `local`, `tcp` and `mpi` implement them.
 use super::protocol::{Message, Traced};
 use std::sync::mpsc::Receiver;
+use std::time::Duration;
 
 /// A worker as the server names it: a connection number or an MPI rank.
 pub type PeerId = u32;
@@ -56,8 +57,11 @@ pub trait ServerTransport {
     /// Whether workers can still join: if so, a server left with no worker waits for one
     /// instead of failing.
     fn open_membership(&self) -> bool;
-    /// Blocks until something happens.
-    fn next_event(&mut self) -> Result<ServerEvent, TransportError>;
+    /// Blocks until something happens, or for at most `timeout`: `None` then.
+    fn next_event(
+        &mut self,
+        timeout: Option<Duration>,
+    ) -> Result<Option<ServerEvent>, TransportError>;
     /// Sends one message; an error means the peer is gone.
     fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError>;
     /// Forgets a peer (closing its connection where there is one).
@@ -69,6 +73,10 @@ pub trait ServerTransport {
     /// CPU time of the transport's own threads (TCP readers), beyond the server loop's thread.
     fn helper_cpu_seconds(&self) -> f64 {
         0.0
+    }
+    /// Connections refused before they were workers (failed handshakes), where there are any.
+    fn refused_connections(&self) -> u64 {
+        0
     }
 }
 

@@ -5,13 +5,13 @@
 //! MPI, on the transport's wait), so it costs nothing while the render threads work.
 use super::hash;
 use super::host;
-use super::protocol::{Load, Loaded, Message, Task, TaskStats, Traced};
+use super::protocol::{FileHash, Load, Loaded, Message, Task, TaskStats, Traced};
 use super::transport::{TransportError, WorkerEvent, WorkerLink};
 use crate::integrator::Scratch;
 use crate::render::{Settings, render_tile};
-use crate::scene::{Camera, Scene, load_scene};
+use crate::scene::{Camera, Root, Scene, load_scene_in};
 use std::panic::AssertUnwindSafe;
-use std::path::Path;
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::mpsc::{Receiver, Sender};
 use std::time::Instant;
@@ -65,13 +65,32 @@ impl SceneSource for Preloaded<'_> {
 }
 
 /// The worker's own copy of the files: each is checked against the server's hash first.
-pub struct FromDisk;
+/// With a root (`distray work --root`), every path is confined to it: `Load`'s paths must be
+/// relative, without `..`, and resolve inside it, and so must every file the scene names.
+pub struct FromDisk {
+    pub root: Option<Root>,
+}
 
 impl SceneSource for FromDisk {
     fn load(&self, load: &Load) -> Result<Scenery<'_>, String> {
-        hash::verify(&load.files)?;
-        let loaded = load_scene(Path::new(&load.scene), Some(Path::new(&load.camera)))
-            .map_err(|e| e.to_string())?;
+        let path = |p: &str| match &self.root {
+            Some(r) => r.resolve_wire(p),
+            None => Ok(PathBuf::from(p)),
+        };
+        let files = load
+            .files
+            .iter()
+            .map(|f| {
+                Ok(FileHash {
+                    path: path(&f.path)?.to_string_lossy().into_owned(),
+                    sha256: f.sha256,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        let (scene, camera) = (path(&load.scene)?, path(&load.camera)?);
+        hash::verify(&files)?;
+        let loaded =
+            load_scene_in(&scene, Some(&camera), self.root.as_ref()).map_err(|e| e.to_string())?;
         let s = &load.settings;
         let camera = Camera::new(&loaded.camera, s.width, s.height)
             .map_err(|m| format!("{}: {m}", load.camera))?;
@@ -177,6 +196,43 @@ fn unexpected(ev: WorkerEvent) -> WorkerError {
     }
 }
 
+/// Renders one task into the result a worker sends.
+pub fn trace(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &Settings,
+    task: Task,
+    scratch: &mut Scratch,
+) -> Traced {
+    let start = Instant::now();
+    let r = render_tile(
+        scene,
+        camera,
+        settings,
+        task.rect,
+        task.samples.clone(),
+        scratch,
+    );
+    let f32s = |f: fn(&crate::render::film::PixelSum) -> [f64; 3]| {
+        r.pixels
+            .iter()
+            .map(|p| f(p).map(|v| v as f32))
+            .collect::<Vec<_>>()
+    };
+    Traced {
+        task: task.id,
+        rect: task.rect,
+        samples: task.samples,
+        sum: f32s(|p| p.sum),
+        sum_sq: f32s(|p| p.sum_sq),
+        stats: TaskStats {
+            rays: r.rays,
+            busy_seconds: start.elapsed().as_secs_f64(),
+            nan_samples: r.nan_samples,
+        },
+    }
+}
+
 fn render_thread(
     scene: &Scene,
     camera: &Camera,
@@ -192,41 +248,14 @@ fn render_thread(
             Err(_) => return,
         };
         let Ok(task) = task else { return };
-        let start = Instant::now();
         let result = std::panic::catch_unwind(AssertUnwindSafe(|| {
             if panic_at == Some(task.id) {
                 panic!("DISTRAY_TEST_PANIC_TASK: task {} panics", task.id);
             }
-            render_tile(
-                scene,
-                camera,
-                settings,
-                task.rect,
-                task.samples.clone(),
-                &mut scratch,
-            )
+            trace(scene, camera, settings, task, &mut scratch)
         }));
         let ev = match result {
-            Ok(r) => {
-                let f32s = |f: fn(&crate::render::film::PixelSum) -> [f64; 3]| {
-                    r.pixels
-                        .iter()
-                        .map(|p| f(p).map(|v| v as f32))
-                        .collect::<Vec<_>>()
-                };
-                WorkerEvent::Done(Box::new(Traced {
-                    task: task.id,
-                    rect: task.rect,
-                    samples: task.samples,
-                    sum: f32s(|p| p.sum),
-                    sum_sq: f32s(|p| p.sum_sq),
-                    stats: TaskStats {
-                        rays: r.rays,
-                        busy_seconds: start.elapsed().as_secs_f64(),
-                        nan_samples: r.nan_samples,
-                    },
-                }))
-            }
+            Ok(t) => WorkerEvent::Done(Box::new(t)),
             Err(panic) => {
                 let msg = panic
                     .downcast_ref::<&str>()

@@ -81,6 +81,7 @@ impl MeshParts {
 pub fn load_materials(
     obj: &Path,
     parts: &MeshParts,
+    root: Option<&crate::scene::Root>,
 ) -> Result<(PathBuf, Vec<mtl::MtlMaterial>), MeshError> {
     let at_line =
         |line: usize, message: String| MeshError::parse(obj, Location::line(line), message);
@@ -101,6 +102,9 @@ pub fn load_materials(
         ));
     };
     let lib_path = obj.parent().unwrap_or(Path::new("")).join(library);
+    if let Some(r) = root {
+        r.check(&lib_path).map_err(|m| at_line(*line, m))?;
+    }
     let all = mtl::load(&lib_path).map_err(|e| match e {
         MeshError::Io { source, .. } => at_line(
             *line,

@@ -4,6 +4,7 @@ use super::desc::{CameraDesc, ObjectDesc, RenderDesc, SceneDesc, ShapeKind};
 use super::error::SceneError;
 use super::parse::{Parsed, parse_camera, parse_scene};
 use super::render_scene::{Object, Scene, SceneInfo};
+use super::root::Root;
 use super::textures::TextureBuilder;
 use super::transform::{compose, is_similarity};
 use crate::geometry::{Accel, Instance, Mesh, Plane, Quad, Shape, Sphere, accel::TopPrim};
@@ -54,6 +55,24 @@ impl LoadedScene {
 /// relative override is taken from the working directory, the scene's own from the scene's
 /// folder).
 pub fn load_scene(path: &Path, camera: Option<&Path>) -> Result<LoadedScene, SceneError> {
+    load_scene_in(path, camera, None)
+}
+
+/// As [`load_scene`], reading only files inside `root` when one is given: each path is
+/// checked before it is opened (see [`super::root`]).
+pub fn load_scene_in(
+    path: &Path,
+    camera: Option<&Path>,
+    root: Option<&Root>,
+) -> Result<LoadedScene, SceneError> {
+    let confine = |p: &Path| match root {
+        Some(r) => r.check(p).map(|_| ()).map_err(|message| SceneError::File {
+            path: p.to_path_buf(),
+            message,
+        }),
+        None => Ok(()),
+    };
+    confine(path)?;
     let parsed = parse_scene(path)?;
     let camera_path = match (camera, &parsed.desc.camera) {
         (Some(c), _) => c.to_path_buf(),
@@ -65,6 +84,7 @@ pub fn load_scene(path: &Path, camera: Option<&Path>) -> Result<LoadedScene, Sce
             });
         }
     };
+    confine(&camera_path)?;
     let mut cam = parse_camera(&camera_path)?;
     // Render space, as pbrt-v4's camera-world space: the world translated so that the camera
     // is at the origin. Floats are densest near the origin, so a scene far from the world's
@@ -73,7 +93,7 @@ pub fn load_scene(path: &Path, camera: Option<&Path>) -> Result<LoadedScene, Sce
     let origin = Vec3::from(cam.desc.position);
     cam.desc.position = [0.0; 3];
     cam.desc.look_at = to_render_space(Vec3::from(cam.desc.look_at), origin).into();
-    let mut builder = Builder::new(&parsed, origin);
+    let mut builder = Builder::new(&parsed, origin, root);
     let scene = builder.build()?;
     let mut files = vec![path.to_path_buf(), camera_path.clone()];
     files.extend(builder.assets.iter().cloned());
@@ -111,6 +131,8 @@ struct MeshSlot {
 
 struct Builder<'a> {
     parsed: &'a Parsed<SceneDesc>,
+    /// Files outside it are not read.
+    root: Option<&'a Root>,
     /// Render space's origin in world space.
     origin: Vec3,
     assets: Vec<PathBuf>,
@@ -123,13 +145,16 @@ fn rgb(a: [f32; 3]) -> Rgb {
 }
 
 impl<'a> Builder<'a> {
-    fn new(parsed: &'a Parsed<SceneDesc>, origin: Vec3) -> Self {
+    fn new(parsed: &'a Parsed<SceneDesc>, origin: Vec3, root: Option<&'a Root>) -> Self {
+        let mut textures = TextureBuilder::new(origin);
+        textures.root = root.cloned();
         Builder {
             parsed,
+            root,
             origin,
             assets: Vec::new(),
             warnings: Vec::new(),
-            textures: TextureBuilder::new(origin),
+            textures,
         }
     }
 
@@ -219,6 +244,9 @@ impl<'a> Builder<'a> {
                         )),
                     };
                 let p = self.parsed.dir().join(rel);
+                if let Some(r) = self.root {
+                    r.check(&p).map_err(|m| self.err(o, m))?;
+                }
                 slots
                     .entry(p.clone())
                     .or_insert(MeshSlot {

@@ -22,6 +22,8 @@ pub struct TextureBuilder {
     pub files: Vec<PathBuf>,
     /// Render space's origin in world space, for the noise textures.
     pub origin: glam::Vec3,
+    /// Image files outside it are not read.
+    pub root: Option<super::Root>,
 }
 
 impl TextureBuilder {
@@ -42,6 +44,12 @@ impl TextureBuilder {
         scale: f32,
         tint: Rgb,
     ) -> Result<Texture, TextureError> {
+        if let Some(r) = &self.root {
+            r.check(path).map_err(|m| TextureError::Io {
+                path: path.to_path_buf(),
+                source: std::io::Error::new(std::io::ErrorKind::PermissionDenied, m),
+            })?;
+        }
         let image = self.cache.get(path, space)?;
         if !self.files.iter().any(|f| f == path) {
             self.files.push(path.to_path_buf());

@@ -63,13 +63,15 @@ impl Builder<'_> {
                     } else {
                         let parts = data.parts.as_deref().expect("checked");
                         let (lib_path, lib) =
-                            load_materials(path, parts).map_err(|source| SceneError::Mesh {
-                                path: self.parsed.path.clone(),
-                                line: crate::scene::error::line_of(
-                                    &self.parsed.text,
-                                    o.span().start,
-                                ),
-                                source,
+                            load_materials(path, parts, self.root).map_err(|source| {
+                                SceneError::Mesh {
+                                    path: self.parsed.path.clone(),
+                                    line: crate::scene::error::line_of(
+                                        &self.parsed.text,
+                                        o.span().start,
+                                    ),
+                                    source,
+                                }
                             })?;
                         self.assets.push(lib_path);
                         let mut ids = Vec::with_capacity(lib.len());
