@@ -18,32 +18,6 @@ fn reference(dir: &Path, extra: &[&str]) -> Vec<u8> {
     read(&out)
 }
 
-fn modified(p: &Path) -> Option<SystemTime> {
-    std::fs::metadata(p).and_then(|m| m.modified()).ok()
-}
-
-/// Waits (at most 60 s) until `p` exists and differs in time from `after`.
-fn wait_for_checkpoint(p: &Path, after: Option<SystemTime>) {
-    let start = Instant::now();
-    while modified(p).is_none() || modified(p) == after {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no checkpoint at {}",
-            p.display()
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// Sends `signal` to the children of `pid` (the distray under `timeout`).
-fn signal_children(pid: u32, signal: &str) {
-    let st = std::process::Command::new("pkill")
-        .args([signal, "-P", &pid.to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success(), "pkill {signal} -P {pid}");
-}
-
 #[test]
 fn tcp_server_killed_twice_resumes_to_the_same_bytes() {
     let dir = temp_dir("ckpt-tcp");
@@ -151,22 +125,7 @@ fn mpi_rank_0_killed_resumes_to_the_same_bytes() {
         .spawn()
         .unwrap();
     wait_for_checkpoint(&ck, None);
-    // Rank 0 is the distray whose environment says so.
-    let rank0 = std::fs::read_dir("/proc")
-        .unwrap()
-        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
-        .find(|pid| {
-            let env = std::fs::read(format!("/proc/{pid}/environ")).unwrap_or_default();
-            let exe = std::fs::read_link(format!("/proc/{pid}/exe")).unwrap_or_default();
-            exe.ends_with("distray")
-                && env
-                    .split(|b| *b == 0)
-                    .any(|v| v == b"OMPI_COMM_WORLD_RANK=0")
-                && std::fs::read_to_string(format!("/proc/{pid}/cmdline"))
-                    .unwrap_or_default()
-                    .contains(o)
-        })
-        .expect("rank 0 is running");
+    let rank0 = find_rank(0, o);
     let st = std::process::Command::new("kill")
         .args(["-KILL", &rank0.to_string()])
         .status()

@@ -480,7 +480,16 @@ impl<T: ServerTransport> Server<'_, T> {
             eprintln!(
                 "distray: signal: writing a checkpoint, then stopping once the tasks in flight are back"
             );
-            self.write_checkpoint()?;
+            // Said at once: under MPI the signal may mean that a rank died, and the
+            // launcher kills this process too before the drain ends.
+            if let ServeError::Interrupted { path, share_done } = self.write_checkpoint()? {
+                eprintln!(
+                    "distray: the checkpoint {} holds {:.0}% of the render; if the job ends here, resume it with --resume {}",
+                    path.display(),
+                    100.0 * share_done,
+                    path.display()
+                );
+            }
             self.draining = true;
             return Ok(());
         }

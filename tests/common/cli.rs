@@ -87,3 +87,22 @@ pub fn mpi_render_ok(np: usize, scene: &str, out: &Path, args: &[&str]) {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// The pid of the distray that is MPI rank `rank` of the job whose command line holds `marker`.
+#[cfg(feature = "mpi")]
+pub fn find_rank(rank: u32, marker: &str) -> u32 {
+    let want = format!("OMPI_COMM_WORLD_RANK={rank}");
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .find(|pid| {
+            let env = std::fs::read(format!("/proc/{pid}/environ")).unwrap_or_default();
+            let exe = std::fs::read_link(format!("/proc/{pid}/exe")).unwrap_or_default();
+            exe.ends_with("distray")
+                && env.split(|b| *b == 0).any(|v| v == want.as_bytes())
+                && std::fs::read_to_string(format!("/proc/{pid}/cmdline"))
+                    .unwrap_or_default()
+                    .contains(marker)
+        })
+        .unwrap_or_else(|| panic!("rank {rank} is not running"))
+}

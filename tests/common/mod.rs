@@ -214,3 +214,29 @@ pub fn finish(child: std::process::Child) -> (bool, String) {
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
 }
+
+pub fn modified(p: &Path) -> Option<std::time::SystemTime> {
+    std::fs::metadata(p).and_then(|m| m.modified()).ok()
+}
+
+/// Waits (at most 60 s) until `p` exists and differs in time from `after`.
+pub fn wait_for_checkpoint(p: &Path, after: Option<std::time::SystemTime>) {
+    let start = std::time::Instant::now();
+    while modified(p).is_none() || modified(p) == after {
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(60),
+            "no checkpoint at {}",
+            p.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// Sends `signal` to the children of `pid` (the distray under `timeout`).
+pub fn signal_children(pid: u32, signal: &str) {
+    let st = std::process::Command::new("pkill")
+        .args([signal, "-P", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success(), "pkill {signal} -P {pid}");
+}
