@@ -13,8 +13,12 @@
 # DISTRAY_FLAGS, DISTRAY, CHECKPOINT_EVERY), plus:
 #   PORT     the server's TCP port [default: 7000 + the job id modulo 1000]
 #   WORKERS  workers to wait for before the first task [default: $SLURM_NTASKS]
-# The server listens on the first node's host name, reachable from the other nodes, and
-# warns that it is; keep the cluster network private.
+#   TOKEN_FILE  the shared secret of server and workers [default: a fresh random one per run,
+#            .distray-token-JOBID in the submit directory, readable by you only, removed at
+#            the end; the submit directory must be on a file system every node sees]
+# The server listens on all of the first node's addresses, so it requires a token: workers
+# prove they hold it (HMAC challenge-response), and it never crosses the network. Server and
+# workers read only files inside the submit directory.
 #
 # Time limits work as in slurm/render.sbatch: SIGUSR1 (`--signal=B:USR1@120`) makes the server
 # write OUTPUT.ckpt and stop, its workers are told to quit, and the job is requeued to resume.
@@ -44,15 +48,21 @@ if [ -f "$CKPT" ]; then
   RESUME=(--resume "$CKPT")
 fi
 PORT=${PORT:-$((7000 + ${SLURM_JOB_ID:-0} % 1000))}
+if [ -z "${TOKEN_FILE:-}" ]; then
+  TOKEN_FILE="$PWD/.distray-token-${SLURM_JOB_ID:-$$}"
+  (umask 077 && od -An -tx1 -N32 /dev/urandom | tr -d ' \n' >"$TOKEN_FILE")
+  trap 'rm -f "$TOKEN_FILE"' EXIT
+fi
 HOST=$(hostname -s)
 NTASKS=${SLURM_NTASKS:-1}
 
 "$DISTRAY" serve "$SCENE" -o "$OUTPUT" --quiet --listen "0.0.0.0:$PORT" \
-  --wait-workers "${WORKERS:-$NTASKS}" --checkpoint "$CKPT" \
+  --wait-workers "${WORKERS:-$NTASKS}" --checkpoint "$CKPT" --token-file "$TOKEN_FILE" \
   --checkpoint-every "${CHECKPOINT_EVERY:-60}" "${FLAGS[@]}" "${RESUME[@]}" &
 SERVER=$!
 # Workers retry until the server listens; they quit when it says so.
-srun --ntasks="$NTASKS" "$DISTRAY" work --connect "$HOST:$PORT" --retry 60 &
+srun --ntasks="$NTASKS" "$DISTRAY" work --connect "$HOST:$PORT" --retry 60 \
+  --token-file "$TOKEN_FILE" &
 WORKERS_STEP=$!
 SIGNALLED=0
 trap 'SIGNALLED=1; echo "render-tcp.sbatch: SIGUSR1: checkpointing"; kill -USR1 "$SERVER" 2>/dev/null' USR1

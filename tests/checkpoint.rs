@@ -4,7 +4,7 @@
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant, SystemTime};
+use std::time::Duration;
 
 const SCENE: &str = "scenes/cornell.toml";
 /// About 2 s on one thread: long enough to be stopped halfway.
