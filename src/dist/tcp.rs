@@ -425,9 +425,10 @@ impl TcpLink {
                 Err(_) => std::thread::sleep(Duration::from_millis(200)),
             }
         };
+        // No write timeout here: a server that stops reading for a while (suspended, or
+        // writing a checkpoint) must not make its workers give up.
         let reader = stream
             .set_nodelay(true)
-            .and_then(|_| stream.set_write_timeout(Some(config.peer_timeout)))
             .and_then(|_| stream.try_clone())
             .map_err(|e| format!("{addr}: {e}"))?;
         let mut reader = Timed::new(reader, config.peer_timeout);
