@@ -112,25 +112,10 @@ fn mpi_rank_0_killed_resumes_to_the_same_bytes() {
     let mut args = vec!["render", SCENE, "--quiet", "--threads", "1"];
     args.extend(ARGS);
     args.extend(["-o", o, "--checkpoint", c, "--checkpoint-every", "0.2"]);
-    let mut cmd = std::process::Command::new("timeout");
-    strip_launcher_env(&mut cmd);
-    let mut job = cmd
-        .current_dir(ROOT)
-        .args(["120", "mpirun", "--oversubscribe", "-np", "3"])
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .arg(env!("CARGO_BIN_EXE_distray"))
-        .args(&args)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut job = mpirun_spawn(3, &args);
     wait_for_checkpoint(&ck, None);
     let rank0 = find_rank(0, o);
-    let st = std::process::Command::new("kill")
-        .args(["-KILL", &rank0.to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
+    kill(rank0, "-KILL");
     let st = job.wait().unwrap();
     assert!(!st.success(), "mpirun reports the lost rank");
     assert!(!out.exists());

@@ -202,6 +202,7 @@ fn work_without_a_server_fails_with_a_clear_message() {
     assert!(err.contains("cannot connect to 127.0.0.1:"), "{err}");
 }
 
+#[cfg(not(feature = "mpi"))]
 #[test]
 fn an_mpi_launch_of_a_build_without_mpi_says_how_to_fix_it() {
     let out = distray_cmd(60)

@@ -190,25 +190,10 @@ fn an_mpi_rank_that_dies_ends_the_job_clearly_and_leaves_a_checkpoint() {
     let mut args = vec!["render", SCENE, "--quiet", "--threads", "1"];
     args.extend(ARGS);
     args.extend(["-o", o, "--checkpoint", c, "--checkpoint-every", "0.2"]);
-    let mut cmd = std::process::Command::new("timeout");
-    strip_launcher_env(&mut cmd);
-    let job = cmd
-        .current_dir(ROOT)
-        .args(["120", "mpirun", "--oversubscribe", "-np", "3"])
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .arg(env!("CARGO_BIN_EXE_distray"))
-        .args(&args)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let job = mpirun_spawn(3, &args);
     wait_for_checkpoint(&ck, None);
     let rank1 = find_rank(1, o);
-    let st = std::process::Command::new("kill")
-        .args(["-KILL", &rank1.to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
+    kill(rank1, "-KILL");
     let t0 = Instant::now();
     let (ok, err) = finish(job);
     assert!(!ok, "mpirun reports the lost rank");

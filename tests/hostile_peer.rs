@@ -114,6 +114,19 @@ fn honest_result(load: &Load, task: Task) -> Traced {
     trace(&loaded.scene, &camera, s, task, &mut Default::default())
 }
 
+/// A result of the task's shape, all zeros (a lie, but a well-formed one).
+fn zeros(t: &Task) -> Traced {
+    let n = t.rect.pixel_count() as usize;
+    Traced {
+        task: t.id,
+        rect: t.rect,
+        samples: t.samples.clone(),
+        sum: vec![[0.0; 3]; n],
+        sum_sq: vec![[0.0; 3]; n],
+        stats: Default::default(),
+    }
+}
+
 fn wait_for_log(server: &Server, needle: &str) -> bool {
     let t0 = Instant::now();
     while t0.elapsed() < Duration::from_secs(30) {
@@ -224,15 +237,9 @@ fn hostile_peers_are_refused_while_honest_workers_render_the_same_bytes() {
 
     // Message validation: each of these authenticated peers is dropped for its lie.
     let (mut c, _, t) = Client::join(&addr);
-    let mut lie = Traced {
-        sum: vec![[0.0; 3]; t.rect.pixel_count() as usize],
-        sum_sq: vec![[0.0; 3]; t.rect.pixel_count() as usize],
-        task: t.id + 1_000_000,
-        rect: t.rect,
-        samples: t.samples.clone(),
-        stats: Default::default(),
-    };
-    c.send(&Message::Traced(Box::new(lie.clone())));
+    let mut lie = zeros(&t);
+    lie.task += 1_000_000;
+    c.send(&Message::Traced(Box::new(lie)));
     assert!(c.dropped(), "a result for a task never given");
 
     let (mut c, load, t) = Client::join(&addr);
@@ -242,39 +249,29 @@ fn hostile_peers_are_refused_while_honest_workers_render_the_same_bytes() {
     assert!(c.dropped(), "a duplicate result");
 
     let (mut c, _, t) = Client::join(&addr);
-    lie.task = t.id;
-    lie.rect = t.rect;
+    let mut lie = zeros(&t);
     lie.rect.x += 1;
-    lie.samples = t.samples.clone();
-    c.send(&Message::Traced(Box::new(lie.clone())));
+    c.send(&Message::Traced(Box::new(lie)));
     assert!(c.dropped(), "coordinates outside the task");
 
     let (mut c, _, t) = Client::join(&addr);
-    let mut short = lie.clone();
-    short.task = t.id;
-    short.rect = t.rect;
+    let mut short = zeros(&t);
     short.sum.pop();
     short.sum_sq.pop();
     c.send(&Message::Traced(Box::new(short)));
     assert!(c.dropped(), "a pixel count that does not match");
 
     let (mut c, _, t) = Client::join(&addr);
-    let mut nan = lie.clone();
-    nan.task = t.id;
-    nan.rect = t.rect;
+    let mut nan = zeros(&t);
     let n = nan.sum.len();
-    nan.sum.resize(t.rect.pixel_count() as usize, [0.0; 3]);
-    nan.sum_sq.resize(t.rect.pixel_count() as usize, [0.0; 3]);
     nan.sum[n / 2] = [0.5, f32::NAN, 0.5];
-    c.send(&Message::Traced(Box::new(nan.clone())));
+    c.send(&Message::Traced(Box::new(nan)));
     assert!(c.dropped(), "a NaN colour");
 
     let (mut c, _, t) = Client::join(&addr);
-    nan.task = t.id;
-    nan.rect = t.rect;
-    nan.sum[n / 2] = [0.5, 0.5, 0.5];
-    nan.sum_sq[0] = [f32::INFINITY, 0.0, 0.0];
-    c.send(&Message::Traced(Box::new(nan)));
+    let mut inf = zeros(&t);
+    inf.sum_sq[0] = [f32::INFINITY, 0.0, 0.0];
+    c.send(&Message::Traced(Box::new(inf)));
     assert!(c.dropped(), "an infinite colour");
 
     let (mut c, _, t) = Client::join(&addr);

@@ -56,7 +56,8 @@ pub enum Command {
 }
 
 /// Runs the CLI and turns every error into a message and exit code 1.
-/// The exit code of a render stopped by SIGUSR1 or SIGTERM after writing its checkpoint.
+/// The exit code of a render stopped by SIGUSR1 or SIGTERM, or for want of workers
+/// (`--worker-wait`), after writing its checkpoint.
 pub const INTERRUPTED: u8 = 3;
 
 pub fn main() -> ExitCode {
@@ -86,6 +87,17 @@ pub fn main() -> ExitCode {
                     100.0 * share_done,
                     path.display()
                 );
+                return ExitCode::from(INTERRUPTED);
+            }
+            if let Some(
+                w @ crate::dist::ServeError::WorkerWait {
+                    checkpoint: Some(_),
+                    ..
+                },
+            ) = e.downcast_ref::<crate::dist::ServeError>()
+            {
+                // Saved too: a job script may requeue it, workers and all.
+                eprintln!("distray: stopped: {w}");
                 return ExitCode::from(INTERRUPTED);
             }
             eprintln!("distray: error: {e:#}");

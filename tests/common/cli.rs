@@ -106,3 +106,29 @@ pub fn find_rank(rank: u32, marker: &str) -> u32 {
         })
         .unwrap_or_else(|| panic!("rank {rank} is not running"))
 }
+
+/// `timeout 120 mpirun --oversubscribe -np N distray ARGS` in the repository root, started
+/// in the background with its stderr piped.
+#[cfg(feature = "mpi")]
+pub fn mpirun_spawn(np: usize, args: &[&str]) -> std::process::Child {
+    let mut cmd = std::process::Command::new("timeout");
+    super::strip_launcher_env(&mut cmd);
+    cmd.current_dir(ROOT)
+        .args(["120", "mpirun", "--oversubscribe", "-np", &np.to_string()])
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .arg(env!("CARGO_BIN_EXE_distray"))
+        .args(args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// `kill SIGNAL PID`, which must succeed.
+pub fn kill(pid: u32, signal: &str) {
+    let st = std::process::Command::new("kill")
+        .args([signal, &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success(), "kill {signal} {pid}");
+}
