@@ -19,6 +19,8 @@
 
 pub mod cli;
 pub mod dist;
+#[doc(hidden)]
+pub mod fuzzing;
 pub mod geometry;
 pub mod image;
 pub mod integrator;

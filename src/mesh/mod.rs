@@ -155,6 +155,28 @@ pub fn load_mesh(path: &Path) -> Result<MeshData, MeshError> {
     finish(path, mesh)
 }
 
+/// [`load_mesh`] on bytes already in memory, as if read from `path`, whose extension picks
+/// the format and which names errors; nothing is read from disk. For tests and fuzzing.
+///
+/// # Errors
+/// As [`load_mesh`], but never [`MeshError::Io`].
+pub fn load_mesh_bytes(path: &Path, bytes: &[u8]) -> Result<MeshData, MeshError> {
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let mesh = match extension.as_deref() {
+        Some("obj") => obj::parse(path, &String::from_utf8_lossy(bytes))?,
+        Some("ply") => ply::read(path, bytes, bytes.len() as u64)?,
+        _ => {
+            return Err(MeshError::UnsupportedExtension {
+                path: path.to_path_buf(),
+            });
+        }
+    };
+    finish(path, mesh)
+}
+
 /// Why a mesh could not be loaded. The `Display` form always starts with the file path.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {

@@ -2,7 +2,7 @@
 //! builds the BVHs and the lights. Errors name the file and the line of the offending table.
 use super::desc::{CameraDesc, ObjectDesc, RenderDesc, SceneDesc, ShapeKind};
 use super::error::SceneError;
-use super::parse::{Parsed, parse_camera, parse_scene};
+use super::parse::{Parsed, parse_camera, parse_scene, parse_str};
 use super::render_scene::{Object, Scene, SceneInfo};
 use super::textures::TextureBuilder;
 use super::transform::{compose, is_similarity};
@@ -65,7 +65,32 @@ pub fn load_scene(path: &Path, camera: Option<&Path>) -> Result<LoadedScene, Sce
             });
         }
     };
-    let mut cam = parse_camera(&camera_path)?;
+    let cam = parse_camera(&camera_path)?;
+    finish_load(path, parsed, camera_path, cam)
+}
+
+/// [`load_scene`] from texts already in memory, as if read from `path` and `camera_path`
+/// (which name errors and resolve the scene's relative paths; the scene's own `camera` key is
+/// ignored). Meshes and image textures that the scene names are still read from disk. For
+/// tests and fuzzing.
+pub fn load_scene_str(
+    path: &Path,
+    text: &str,
+    camera_path: &Path,
+    camera_text: &str,
+) -> Result<LoadedScene, SceneError> {
+    let parsed = parse_str(path, text.to_string())?;
+    let cam = parse_str(camera_path, camera_text.to_string())?;
+    finish_load(path, parsed, camera_path.to_path_buf(), cam)
+}
+
+/// The rest of [`load_scene`], once both files are parsed.
+fn finish_load(
+    path: &Path,
+    parsed: Parsed<SceneDesc>,
+    camera_path: PathBuf,
+    mut cam: Parsed<CameraDesc>,
+) -> Result<LoadedScene, SceneError> {
     // Render space, as pbrt-v4's camera-world space: the world translated so that the camera
     // is at the origin. Floats are densest near the origin, so a scene far from the world's
     // origin (a Cornell box at 1e5) renders as it would at home; only the input coordinates
