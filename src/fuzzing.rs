@@ -134,10 +134,19 @@ fn mesh_target(name: &str, data: &[u8]) {
         return;
     };
     check_mesh(&mesh);
-    let mesh = Mesh::new(mesh);
-    let _ = mesh.intersect(Vec3A::new(0.0, 0.0, -10.0), Vec3A::Z, f32::INFINITY);
-    let _ = mesh.occluded(Vec3A::new(0.1, 0.2, 10.0), -Vec3A::Z, f32::INFINITY);
+    if BUILD_BVH {
+        let mesh = Mesh::new(mesh);
+        let _ = mesh.intersect(Vec3A::new(0.0, 0.0, -10.0), Vec3A::Z, f32::INFINITY);
+        let _ = mesh.occluded(Vec3A::new(0.1, 0.2, 10.0), -Vec3A::Z, f32::INFINITY);
+    }
 }
+
+/// Whether the mesh targets build the BVH: under cargo-fuzz (whose profile turns obvhs's debug
+/// assertions off) and in release builds, not in debug builds, where obvhs's debug-only
+/// validation refuses trees deeper than its own traversal stack (32) that distray's traversal
+/// handles (see fuzz/Cargo.toml).
+#[allow(unexpected_cfgs)]
+const BUILD_BVH: bool = cfg!(any(fuzzing, not(debug_assertions)));
 
 /// The guarantees of a successful load, as the `mesh` module documents them.
 fn check_mesh(mesh: &MeshData) {
