@@ -167,8 +167,10 @@ fn check_mesh(mesh: &MeshData) {
         "only zero-area triangles"
     );
     assert!(
-        mesh.positions.iter().all(|p| p.is_finite()),
-        "non-finite position"
+        mesh.positions
+            .iter()
+            .all(|p| p.is_finite() && p.abs().max_element() <= crate::mesh::MAX_COORDINATE),
+        "non-finite or huge position"
     );
     if let Some(normals) = &mesh.normals {
         assert_eq!(normals.len(), n, "normal count");

@@ -82,6 +82,46 @@ fn every_target_has_a_cargo_fuzz_binary() {
     }
 }
 
+/// The in-memory entry points that the targets use behave as the file loaders do.
+#[test]
+fn in_memory_loads_match_the_file_loaders() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let models = root.join("tests/data/models");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&models).unwrap() {
+        let path = entry.unwrap().path();
+        if !matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("obj" | "ply")
+        ) {
+            continue;
+        }
+        let bytes = std::fs::read(&path).unwrap();
+        let from_file = distray::mesh::load_mesh(&path).map_err(|e| e.to_string());
+        let from_bytes = distray::mesh::load_mesh_bytes(&path, &bytes).map_err(|e| e.to_string());
+        assert_eq!(from_file, from_bytes, "{}", path.display());
+        n += 1;
+    }
+    assert!(n >= 10, "{n} mesh files");
+    let scene = root.join("scenes/analytic/sphere_light.toml");
+    let camera = root.join("cameras/analytic/sphere_light.toml");
+    let from_file = distray::scene::load_scene(&scene, Some(&camera)).unwrap();
+    let from_str = distray::scene::build::load_scene_str(
+        &scene,
+        &std::fs::read_to_string(&scene).unwrap(),
+        &camera,
+        &std::fs::read_to_string(&camera).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(from_file.files, from_str.files);
+    assert_eq!(from_file.origin, from_str.origin);
+    assert_eq!(
+        format!("{:?}", from_file.camera),
+        format!("{:?}", from_str.camera)
+    );
+    assert_eq!(from_file.warnings, from_str.warnings);
+}
+
 /// One message of each kind, as the protocol's own tests build them.
 fn one_of_each() -> Vec<(&'static str, Message)> {
     let rect = Rect {

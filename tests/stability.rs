@@ -435,7 +435,7 @@ fn degenerate_mesh_input_is_skipped_with_counted_warnings() {
         loaded.warnings,
         [
             format!(
-                "{}: skipped 3 of 7 triangles: they use 3 vertices with a NaN or infinite position, the first is vertex 7 (line 10)",
+                "{}: skipped 3 of 7 triangles: they use 3 vertices with a NaN, infinite or huge (beyond ±1e12) position, the first is vertex 7 (line 10)",
                 file.display()
             ),
             format!(

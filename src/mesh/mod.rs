@@ -5,7 +5,8 @@
 //! - there is at least one triangle, and at least one of them has a non-zero area;
 //! - every index in [`MeshData::triangles`] is smaller than `positions.len()`, which fits
 //!   in a `u32`;
-//! - every position, normal and UV is finite;
+//! - every position, normal and UV is finite, and every coordinate of a position lies within
+//!   ±[`MAX_COORDINATE`];
 //! - `normals` and `uvs`, when present, have exactly one entry per position;
 //! - normals have unit length. Files often store them unnormalised (`fuze.obj` writes
 //!   normals of length 2π), so the loader normalises them; a zero-length normal in the file
@@ -32,6 +33,17 @@ mod ply;
 mod repair;
 
 pub use repair::MeshRepairs;
+
+/// The largest magnitude of a position's coordinate. A vertex beyond it counts as non-finite
+/// (its triangles are skipped, see [`MeshRepairs`]): the BVH builder's surface areas and
+/// costs, products of two box extents summed over the tree, would overflow `f32` and make
+/// obvhs index out of bounds.
+pub const MAX_COORDINATE: f32 = 1e12;
+
+/// Whether a position is finite and within ±[`MAX_COORDINATE`].
+pub(crate) fn position_in_range(p: Vec3) -> bool {
+    p.is_finite() && p.abs().max_element() <= MAX_COORDINATE
+}
 
 /// Triangle mesh data as read from a file, in the file's own coordinates.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -357,7 +369,10 @@ impl fmt::Display for IndexKind {
 pub enum DataProblem {
     /// A NaN or infinite coordinate (or one too large for `f32`). `vertex` counts from 0
     /// in file order (for OBJ: the n-th `v`, `vn` or `vt` line).
-    #[error("non-finite {attribute} (NaN, infinity or beyond f32 range) for vertex {vertex}")]
+    /// For a position, also one beyond ±[`MAX_COORDINATE`].
+    #[error(
+        "non-finite {attribute} (NaN, infinity or beyond f32 range; a position must lie within ±1e12) for vertex {vertex}"
+    )]
     NonFinite { attribute: Attribute, vertex: usize },
     /// A face refers past the data. `index` is as written in the file (OBJ: 1-based or
     /// negative; PLY: 0-based). `available` is the count in the file, or, when

@@ -93,7 +93,7 @@ struct Scanned {
     faces: usize,
     /// `mtllib`, `usemtl` and the material of every triangle.
     parts: MeshParts,
-    /// The first `v` line with a NaN or infinite position, and its vertex number.
+    /// The first `v` line with a NaN, infinite or huge position, and its vertex number.
     first_non_finite: Option<(Location, usize)>,
 }
 
@@ -204,7 +204,7 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
                     }
                     _ => {} // 3 values, or 6+ with a colour, which is ignored
                 }
-                if !p.is_finite() && first_non_finite.is_none() {
+                if !super::position_in_range(p) && first_non_finite.is_none() {
                     // Kept: the triangles that use it are skipped later, and counted.
                     first_non_finite = Some((Location::line(line_no), seen.v));
                 }
@@ -494,7 +494,7 @@ f -5/-4/-1 -6/-3/-1 -2/-2/-1 -1/-1/-1
         assert_eq!(
             w,
             [
-                "q.obj: skipped 1 of 2 triangles: they use 1 vertices with a NaN or infinite position, the first is vertex 3 (line 4)"
+                "q.obj: skipped 1 of 2 triangles: they use 1 vertices with a NaN, infinite or huge (beyond ±1e12) position, the first is vertex 3 (line 4)"
             ]
         );
     }

@@ -111,7 +111,7 @@ pub(super) fn read<R: BufRead>(path: &Path, reader: R, len: u64) -> Result<MeshD
                 let p = Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32);
                 // Non-finite values are kept for the repair step, which skips (and
                 // counts) the triangles on a bad position.
-                if !p.is_finite() && mesh.repairs.first_non_finite.is_none() {
+                if !super::position_in_range(p) && mesh.repairs.first_non_finite.is_none() {
                     mesh.repairs.first_non_finite = Some((place.location(&header), i));
                 }
                 mesh.positions.push(p);
@@ -1114,7 +1114,16 @@ property ushort flags
         let finish = |bytes: &[u8]| {
             load_bytes(bytes).and_then(|m| super::super::finish(Path::new("test.ply"), m))
         };
-        for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        // Huge finite coordinates too: beyond ±1e12 the BVH builder's costs overflow (found by
+        // fuzzing: obvhs indexed out of bounds on a PLY with coordinates near 1e38).
+        for x in [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            2e12,
+            -1e30,
+            f32::MAX,
+        ] {
             for format in FORMATS {
                 // Vertex 2 is on three of the four faces: only [1, 0, 3]'s face is left.
                 let mut rows = tetra_rows();
@@ -1131,10 +1140,14 @@ property ushort flags
                     .warnings(Path::new("t.ply"), m.triangles.len(), false);
                 assert_eq!(w.len(), 1);
                 assert!(
-                    w[0].starts_with("t.ply: skipped 3 of 4 triangles: they use 1 vertices with a NaN or infinite position, the first is vertex 2 ("),
+                    w[0].starts_with("t.ply: skipped 3 of 4 triangles: they use 1 vertices with a NaN, infinite or huge (beyond ±1e12) position, the first is vertex 2 ("),
                     "{w:?}"
                 );
-                // A bad normal is replaced by the geometric one, a bad UV by (0, 0).
+                // A bad normal is replaced by the geometric one, a bad UV by (0, 0); huge
+                // ones are fine.
+                if x.is_finite() {
+                    continue;
+                }
                 let mut rows = tetra_rows();
                 rows[2][5] = V::F(x);
                 rows[1][9] = V::F(x);

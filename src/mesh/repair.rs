@@ -2,7 +2,8 @@
 //! often has a few bad vertices among millions of good ones, and the rest should render.
 //!
 //! What [`repair`] does, in this order, each counted in [`MeshRepairs`]:
-//! - a triangle that uses a vertex with a NaN or infinite position is dropped (the vertex is
+//! - a triangle that uses a vertex with a NaN, infinite or huge position (a coordinate beyond
+//!   ±[`super::MAX_COORDINATE`]) is dropped (the vertex is
 //!   then set to the origin, unused, so every stored position is finite);
 //! - a NaN or infinite normal is treated like a zero-length one: replaced by the
 //!   area-weighted geometric normal of its triangles;
@@ -20,7 +21,7 @@ use std::path::Path;
 /// What a load repaired or skipped.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MeshRepairs {
-    /// Vertices (used by some face) with a NaN or infinite position.
+    /// Vertices (used by some face) with a NaN, infinite or huge position.
     pub non_finite_positions: usize,
     /// Where the first of them is in the file, and its vertex number (0-based, in file
     /// order), set by the loader.
@@ -51,7 +52,7 @@ impl MeshRepairs {
                 .map(|(l, v)| format!(", the first is vertex {v}{}", at_suffix(l)))
                 .unwrap_or_default();
             out.push(format!(
-                "{p}: skipped {} of {} triangles: they use {} vertices with a NaN or infinite position{at}",
+                "{p}: skipped {} of {} triangles: they use {} vertices with a NaN, infinite or huge (beyond ±1e12) position{at}",
                 self.dropped_triangles,
                 triangles + self.dropped_triangles,
                 self.non_finite_positions
@@ -97,7 +98,11 @@ fn at_suffix(l: &Location) -> String {
 /// Repairs `mesh` in place (see the module doc). Indices must already be in range. Returns
 /// false if no triangle is left.
 pub(super) fn repair(mesh: &mut MeshData) -> bool {
-    let bad: Vec<bool> = mesh.positions.iter().map(|p| !p.is_finite()).collect();
+    let bad: Vec<bool> = mesh
+        .positions
+        .iter()
+        .map(|&p| !super::position_in_range(p))
+        .collect();
     let r = &mut mesh.repairs;
     if bad.iter().any(|&b| b) {
         let mut used_bad = vec![false; bad.len()];

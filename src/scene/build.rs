@@ -128,6 +128,24 @@ fn into_render_space(xf: Affine3A, origin: Vec3) -> Affine3A {
     }
 }
 
+/// The render-space box of a top-level shape (an empty box for a mesh without triangles).
+fn top_bounds(shape: &Shape) -> obvhs::aabb::Aabb {
+    match shape {
+        Shape::Sphere(s) => s.bounds(),
+        Shape::Quad(q) => q.bounds(),
+        Shape::Instance(i) => match &i.transform {
+            Some(m) => crate::geometry::sphere::transform_aabb(&m.0, &i.mesh.bounds),
+            None => i.mesh.bounds,
+        },
+    }
+}
+
+/// Whether `b` is empty or lies within ±[`crate::mesh::MAX_COORDINATE`] (NaN is not).
+fn within_range(b: &obvhs::aabb::Aabb) -> bool {
+    let max = crate::mesh::MAX_COORDINATE;
+    b.min.cmpgt(b.max).any() || (b.min.abs().max(b.max.abs())).max_element() <= max
+}
+
 /// A loaded mesh file and the objects that use it.
 struct MeshSlot {
     data: Option<MeshData>,
@@ -573,6 +591,17 @@ impl<'a> Builder<'a> {
             return Err(SceneError::File {
                 path: self.parsed.path.clone(),
                 message: "the scene has no objects: nothing to render".into(),
+            });
+        }
+        // obvhs's top-level build multiplies box extents into f32 costs: boxes far beyond any
+        // real scene overflow them and make it index out of bounds (found by fuzzing).
+        if prims.iter().any(|p| !within_range(&top_bounds(&p.shape))) {
+            return Err(SceneError::File {
+                path: self.parsed.path.clone(),
+                message: format!(
+                    "an object reaches beyond ±{:e} of the camera: too far for f32 ray tracing",
+                    crate::mesh::MAX_COORDINATE
+                ),
             });
         }
         let accel = Accel::new(prims, planes);
