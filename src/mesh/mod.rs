@@ -5,7 +5,8 @@
 //! - there is at least one triangle, and at least one of them has a non-zero area;
 //! - every index in [`MeshData::triangles`] is smaller than `positions.len()`, which fits
 //!   in a `u32`;
-//! - every position, normal and UV is finite;
+//! - every position, normal and UV is finite, and every coordinate of a position lies within
+//!   ±[`MAX_COORDINATE`];
 //! - `normals` and `uvs`, when present, have exactly one entry per position;
 //! - normals have unit length. Files often store them unnormalised (`fuze.obj` writes
 //!   normals of length 2π), so the loader normalises them; a zero-length normal in the file
@@ -32,6 +33,17 @@ mod ply;
 mod repair;
 
 pub use repair::MeshRepairs;
+
+/// The largest magnitude of a position's coordinate. A vertex beyond it counts as non-finite
+/// (its triangles are skipped, see [`MeshRepairs`]): the BVH builder's surface areas and
+/// costs, products of two box extents summed over the tree, would overflow `f32` and make
+/// obvhs index out of bounds.
+pub const MAX_COORDINATE: f32 = 1e12;
+
+/// Whether a position is finite and within ±[`MAX_COORDINATE`].
+pub(crate) fn position_in_range(p: Vec3) -> bool {
+    p.is_finite() && p.abs().max_element() <= MAX_COORDINATE
+}
 
 /// Triangle mesh data as read from a file, in the file's own coordinates.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -150,6 +162,28 @@ pub fn load_mesh(path: &Path) -> Result<MeshData, MeshError> {
     let mesh = match extension.as_deref() {
         Some("obj") => obj::load(path)?,
         Some("ply") => ply::load(path)?,
+        _ => {
+            return Err(MeshError::UnsupportedExtension {
+                path: path.to_path_buf(),
+            });
+        }
+    };
+    finish(path, mesh)
+}
+
+/// [`load_mesh`] on bytes already in memory, as if read from `path`, whose extension picks
+/// the format and which names errors; nothing is read from disk. For tests and fuzzing.
+///
+/// # Errors
+/// As [`load_mesh`], but never [`MeshError::Io`].
+pub fn load_mesh_bytes(path: &Path, bytes: &[u8]) -> Result<MeshData, MeshError> {
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let mesh = match extension.as_deref() {
+        Some("obj") => obj::parse(path, &String::from_utf8_lossy(bytes))?,
+        Some("ply") => ply::read(path, bytes, bytes.len() as u64)?,
         _ => {
             return Err(MeshError::UnsupportedExtension {
                 path: path.to_path_buf(),
@@ -339,7 +373,10 @@ impl fmt::Display for IndexKind {
 pub enum DataProblem {
     /// A NaN or infinite coordinate (or one too large for `f32`). `vertex` counts from 0
     /// in file order (for OBJ: the n-th `v`, `vn` or `vt` line).
-    #[error("non-finite {attribute} (NaN, infinity or beyond f32 range) for vertex {vertex}")]
+    /// For a position, also one beyond ±[`MAX_COORDINATE`].
+    #[error(
+        "non-finite {attribute} (NaN, infinity or beyond f32 range; a position must lie within ±1e12) for vertex {vertex}"
+    )]
     NonFinite { attribute: Attribute, vertex: usize },
     /// A face refers past the data. `index` is as written in the file (OBJ: 1-based or
     /// negative; PLY: 0-based). `available` is the count in the file, or, when

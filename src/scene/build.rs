@@ -2,7 +2,7 @@
 //! builds the BVHs and the lights. Errors name the file and the line of the offending table.
 use super::desc::{CameraDesc, ObjectDesc, RenderDesc, SceneDesc, ShapeKind};
 use super::error::SceneError;
-use super::parse::{Parsed, parse_camera, parse_scene};
+use super::parse::{Parsed, parse_camera, parse_scene, parse_str};
 use super::render_scene::{Object, Scene, SceneInfo};
 use super::root::Root;
 use super::textures::TextureBuilder;
@@ -85,7 +85,33 @@ pub fn load_scene_in(
         }
     };
     confine(&camera_path)?;
-    let mut cam = parse_camera(&camera_path)?;
+    let cam = parse_camera(&camera_path)?;
+    finish_load(path, parsed, camera_path, cam, root)
+}
+
+/// [`load_scene`] from texts already in memory, as if read from `path` and `camera_path`
+/// (which name errors and resolve the scene's relative paths; the scene's own `camera` key is
+/// ignored). Meshes and image textures that the scene names are still read from disk. For
+/// tests and fuzzing.
+pub fn load_scene_str(
+    path: &Path,
+    text: &str,
+    camera_path: &Path,
+    camera_text: &str,
+) -> Result<LoadedScene, SceneError> {
+    let parsed = parse_str(path, text.to_string())?;
+    let cam = parse_str(camera_path, camera_text.to_string())?;
+    finish_load(path, parsed, camera_path.to_path_buf(), cam, None)
+}
+
+/// The rest of [`load_scene_in`], once both files are parsed.
+fn finish_load(
+    path: &Path,
+    parsed: Parsed<SceneDesc>,
+    camera_path: PathBuf,
+    mut cam: Parsed<CameraDesc>,
+    root: Option<&Root>,
+) -> Result<LoadedScene, SceneError> {
     // Render space, as pbrt-v4's camera-world space: the world translated so that the camera
     // is at the origin. Floats are densest near the origin, so a scene far from the world's
     // origin (a Cornell box at 1e5) renders as it would at home; only the input coordinates
@@ -121,6 +147,24 @@ fn into_render_space(xf: Affine3A, origin: Vec3) -> Affine3A {
         matrix3: xf.matrix3,
         translation: to_render_space(xf.translation.into(), origin).into(),
     }
+}
+
+/// The render-space box of a top-level shape (an empty box for a mesh without triangles).
+fn top_bounds(shape: &Shape) -> obvhs::aabb::Aabb {
+    match shape {
+        Shape::Sphere(s) => s.bounds(),
+        Shape::Quad(q) => q.bounds(),
+        Shape::Instance(i) => match &i.transform {
+            Some(m) => crate::geometry::sphere::transform_aabb(&m.0, &i.mesh.bounds),
+            None => i.mesh.bounds,
+        },
+    }
+}
+
+/// Whether `b` is empty or lies within ±[`crate::mesh::MAX_COORDINATE`] (NaN is not).
+fn within_range(b: &obvhs::aabb::Aabb) -> bool {
+    let max = crate::mesh::MAX_COORDINATE;
+    b.min.cmpgt(b.max).any() || (b.min.abs().max(b.max.abs())).max_element() <= max
 }
 
 /// A loaded mesh file and the objects that use it.
@@ -576,6 +620,17 @@ impl<'a> Builder<'a> {
             return Err(SceneError::File {
                 path: self.parsed.path.clone(),
                 message: "the scene has no objects: nothing to render".into(),
+            });
+        }
+        // obvhs's top-level build multiplies box extents into f32 costs: boxes far beyond any
+        // real scene overflow them and make it index out of bounds (found by fuzzing).
+        if prims.iter().any(|p| !within_range(&top_bounds(&p.shape))) {
+            return Err(SceneError::File {
+                path: self.parsed.path.clone(),
+                message: format!(
+                    "an object reaches beyond ±{:e} of the camera: too far for f32 ray tracing",
+                    crate::mesh::MAX_COORDINATE
+                ),
             });
         }
         let accel = Accel::new(prims, planes);
