@@ -31,6 +31,7 @@ pub const TARGETS: &[(&str, Target)] = &[
     ("camera_toml", camera_toml),
     ("ply", ply),
     ("obj", obj),
+    ("handshake", handshake),
 ];
 
 /// Frame limit for the `frame` target: small, so oversized prefixes are exercised too.
@@ -218,4 +219,47 @@ fn trace_one(scene: &crate::scene::Scene, cam: &Camera) {
         let _ = scene.material_at(&hit);
     }
     let _ = scene.occluded(&ray);
+}
+
+/// The token both sides of the `handshake` target hold.
+const FUZZ_TOKEN: &[u8] = b"fuzz-token-0123456789abcdef";
+
+/// Drives both sides of the TCP handshake with fuzzed bytes: the server checking a worker's
+/// reply, and a worker reading a server's hello and then its answer. Beyond never panicking,
+/// neither side may accept anything but the one correct message: a reply is accepted only if
+/// it is the reply an honest worker with that nonce would send, and an answer only if it is
+/// the honest server's.
+pub fn handshake(data: &[u8]) {
+    use crate::dist::handshake::{ServerHandshake, WorkerHandshake};
+    use crate::dist::token::Token;
+    let token = Token::new(FUZZ_TOKEN.to_vec(), "fuzz").expect("a valid token");
+    for server_token in [Some(&token), None] {
+        let (server, hello) = ServerHandshake::with_nonce(server_token, [7; 32]);
+        if let Ok(accept) = server.on_reply(data) {
+            // Only an honest reply: rebuild it from the nonce the data carries.
+            let nonce: [u8; 32] = data[7..39].try_into().expect("a reply's length");
+            let (worker, honest) =
+                WorkerHandshake::on_hello_with_nonce(server_token, &hello, nonce)
+                    .expect("the server's own hello");
+            // Byte 6 (whether the worker has a token) only words the refusals.
+            assert!(
+                honest[..6] == data[..6] && honest[7..] == data[7..],
+                "the server accepted a forged reply"
+            );
+            worker
+                .on_answer(&accept)
+                .expect("the honest worker accepts");
+        }
+        // The worker's side: the data as a hello, then as the answer to its reply.
+        if let Ok((worker, _reply)) =
+            WorkerHandshake::on_hello_with_nonce(server_token, data, [9; 32])
+        {
+            if worker.on_answer(data).is_ok() {
+                panic!("a worker accepted its server's hello as the server's proof");
+            }
+        }
+        let (worker, _) = WorkerHandshake::on_hello_with_nonce(server_token, &hello, [9; 32])
+            .expect("the server's own hello");
+        let _ = worker.on_answer(data);
+    }
 }
