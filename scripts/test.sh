@@ -55,6 +55,9 @@ cargo test --release --features mpi
 log "cargo test --release (default features: no MPI)"
 cargo test --release --test distributed
 
+log "fuzz smoke: scripts/fuzz.sh 20 (every cargo-fuzz target for 20 s; the corpora are also replayed by tests/fuzz_corpus.rs)"
+bash scripts/fuzz.sh 20
+
 log "SLURM: scripts/test-slurm.sh (a one-node cluster on localhost)"
 if [ "$(id -u)" -eq 0 ]; then
   bash scripts/test-slurm.sh
