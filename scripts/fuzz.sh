@@ -17,6 +17,7 @@
 # exits 1 at the end if any target failed. Runs at `nice -n 10`, one target at a time.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+ROOT=$PWD
 
 SECS=${1:-20}
 shift || true
@@ -32,6 +33,7 @@ fi
 
 replay() {
   echo "fuzz.sh: $1; replaying the committed corpus instead" >&2
+  cd "$ROOT"
   cargo test --release --test fuzz_corpus
   exit 0
 }
