@@ -253,10 +253,9 @@ pub fn handshake(data: &[u8]) {
         // The worker's side: the data as a hello, then as the answer to its reply.
         if let Ok((worker, _reply)) =
             WorkerHandshake::on_hello_with_nonce(server_token, data, [9; 32])
+            && worker.on_answer(data).is_ok()
         {
-            if worker.on_answer(data).is_ok() {
-                panic!("a worker accepted its server's hello as the server's proof");
-            }
+            panic!("a worker accepted its server's hello as the server's proof");
         }
         let (worker, _) = WorkerHandshake::on_hello_with_nonce(server_token, &hello, [9; 32])
             .expect("the server's own hello");
