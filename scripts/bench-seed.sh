@@ -12,8 +12,12 @@
 #    204,800 triangles, 2 bunnies): peak RSS of `distray info` (load and build) and of a
 #    64x48 render, to show that instancing does not copy meshes.
 #
+# 4. --baseline BIN: each scene rendered by BIN (an earlier build of distray) and by this
+#    build, interleaved, in one run; a table of both times and the speed-up, in
+#    target/bench-seed/versus.csv. The images are compared (`distray diff`).
+#
 # Usage: scripts/bench-seed.sh [--scenes "ply cube_area"] [--size WxH] [--spp N]
-#                              [--thumbnails] [--memory] [--no-times]
+#                              [--thumbnails] [--memory] [--no-times] [--baseline BIN]
 # Output: target/bench-seed/times.csv (scene,seconds,load_seconds,peak_rss_kb,rays,
 #         nan_samples,original_seconds) and memory.csv.
 set -euo pipefail
@@ -24,6 +28,7 @@ EXTRA=()
 THUMBS=0
 MEMORY=0
 TIMES=1
+BASELINE=
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenes) SCENES=$2; shift ;;
@@ -32,6 +37,7 @@ while [ $# -gt 0 ]; do
     --thumbnails) THUMBS=1 ;;
     --memory) MEMORY=1 ;;
     --no-times) TIMES=0 ;;
+    --baseline) BASELINE=$2; shift ;;
     *) echo "unknown option $1" >&2; exit 2 ;;
   esac
   shift
@@ -63,6 +69,21 @@ if [ "$TIMES" = 1 ]; then
     echo "$s,$secs,$load,$rss,$rays,$nan,$orig" >>"$OUT/times.csv"
     speedup=$(python3 -c "import sys; o=sys.argv[1]; print('%.0fx' % (float(o)/float(sys.argv[2])) if o.isdigit() else '-')" "$orig" "$secs")
     printf '%-18s %10.1f %10.1f %10s %12s\n' "$s" "$secs" "$(python3 -c "print($rss/1024)")" "$orig" "$speedup"
+  done
+fi
+
+if [ -n "$BASELINE" ]; then
+  echo "scene,baseline_seconds,seconds,speedup" >"$OUT/versus.csv"
+  printf '%-18s %12s %10s %9s\n' scene baseline_s distray_s speed-up
+  for s in $SCENES; do
+    "$BASELINE" render "scenes/$s.toml" "${EXTRA[@]}" -o "$OUT/$s.base.exr" --stats "$OUT/$s.base.json" --quiet
+    "$BIN" render "scenes/$s.toml" "${EXTRA[@]}" -o "$OUT/$s.new.exr" --stats "$OUT/$s.new.json" --quiet
+    b=$(field "$OUT/$s.base.json" seconds)
+    n=$(field "$OUT/$s.new.json" seconds)
+    r=$(python3 -c "import sys; print('%.2f' % (float(sys.argv[1])/float(sys.argv[2])))" "$b" "$n")
+    echo "$s,$b,$n,$r" >>"$OUT/versus.csv"
+    printf '%-18s %12.2f %10.2f %8sx   %s\n' "$s" "$b" "$n" "$r" \
+      "$("$BIN" diff "$OUT/$s.base.exr" "$OUT/$s.new.exr" 2>&1 | head -n 1)"
   done
 fi
 

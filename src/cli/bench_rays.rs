@@ -41,15 +41,19 @@ pub fn run(a: BenchRaysArgs) -> Result<()> {
             .chunks_exact(6)
             .map(|r| (Vec3A::new(r[0], r[1], r[2]), Vec3A::new(r[3], r[4], r[5])))
             .collect();
+        let isa = crate::render::isa::current();
         let start = std::time::Instant::now();
-        let mut hits = 0u64;
-        for (o, d) in &rays {
-            hits += mesh.intersect(*o, *d, f32::INFINITY).is_some() as u64;
-        }
+        let hits = isa.run(|| {
+            let mut hits = 0u64;
+            for (o, d) in &rays {
+                hits += mesh.intersect(*o, *d, f32::INFINITY).is_some() as u64;
+            }
+            hits
+        });
         let s = start.elapsed().as_secs_f64();
         let kind = path.file_stem().and_then(|s| s.to_str()).unwrap_or("rays");
         println!(
-            "{{\"renderer\":\"distray\",\"kind\":\"{kind}\",\"rays\":{},\"seconds\":{s:.6},\"rays_per_second\":{:.1},\"hits\":{hits}}}",
+            "{{\"renderer\":\"distray\",\"kind\":\"{kind}\",\"rays\":{},\"seconds\":{s:.6},\"rays_per_second\":{:.1},\"hits\":{hits},\"isa\":\"{isa}\"}}",
             rays.len(),
             rays.len() as f64 / s
         );

@@ -62,6 +62,10 @@ pub const INTERRUPTED: u8 = 3;
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = crate::render::isa::init() {
+        eprintln!("distray: error: {e}");
+        return ExitCode::FAILURE;
+    }
     let result = match cli.command {
         Command::Render(a) => render::run(a),
         Command::Serve(a) => serve::run(a),

@@ -1,11 +1,11 @@
 //! The top level of the two-level BVH: a CWBVH over spheres, quads and mesh instances, plus a
 //! list of unbounded planes.
+use super::bvh8::{BoxRay, Bvh8, Visit};
 use super::mesh::{Mesh, MeshHit};
 use super::plane::Plane;
 use super::quad::Quad;
 use super::ray::Ray;
 use super::sphere::Sphere;
-use super::wide::{BoxRay, Visit, WideBvh};
 use glam::{Affine3A, Vec2, Vec3A};
 use obvhs::aabb::Aabb;
 use std::sync::Arc;
@@ -82,7 +82,7 @@ pub struct Accel {
     pub prims: Vec<TopPrim>,
     pub planes: Vec<(Plane, u32)>,
     /// obvhs's CWBVH over `prims`, decoded for traversal; empty for linear scans.
-    bvh: WideBvh,
+    bvh: Bvh8,
     pub build_seconds: f64,
 }
 
@@ -93,7 +93,7 @@ impl Accel {
             return Accel {
                 prims,
                 planes,
-                bvh: WideBvh::default(),
+                bvh: Bvh8::default(),
                 build_seconds: 0.0,
             };
         }
@@ -101,7 +101,7 @@ impl Accel {
             return Accel {
                 prims,
                 planes,
-                bvh: WideBvh::default(),
+                bvh: Bvh8::default(),
                 build_seconds: 0.0,
             };
         }
@@ -125,7 +125,7 @@ impl Accel {
         Accel {
             prims,
             planes,
-            bvh: WideBvh::new(&bvh),
+            bvh: Bvh8::new(&bvh),
             build_seconds: start.elapsed().as_secs_f64(),
         }
     }
@@ -158,13 +158,20 @@ impl Accel {
             return best;
         }
         let bray = BoxRay::new(ray.o, ray.d);
-        self.bvh.traverse(&bray, tmax, |id, tmax| {
-            match self.intersect_prim(id as usize, &Ray { tmax, ..*ray }) {
-                Some(h) => {
+        self.bvh.traverse(&bray, tmax, |leaf, mut tmax| {
+            let leaf = self.bvh.leaves[leaf as usize];
+            let mut closer = false;
+            for id in leaf.first..leaf.first + leaf.count {
+                if let Some(h) = self.intersect_prim(id as usize, &Ray { tmax, ..*ray }) {
                     best = Some(h);
-                    Visit::Closer(h.t)
+                    tmax = h.t;
+                    closer = true;
                 }
-                None => Visit::Continue,
+            }
+            if closer {
+                Visit::Closer(tmax)
+            } else {
+                Visit::Continue
             }
         });
         best
@@ -224,8 +231,11 @@ impl Accel {
         }
         let mut hit = false;
         self.bvh
-            .traverse(&BoxRay::new(ray.o, ray.d), ray.tmax, |id, tmax| {
-                if self.occludes(id as usize, &Ray { tmax, ..*ray }) {
+            .traverse_any(&BoxRay::new(ray.o, ray.d), ray.tmax, |leaf, tmax| {
+                let leaf = self.bvh.leaves[leaf as usize];
+                if (leaf.first..leaf.first + leaf.count)
+                    .any(|id| self.occludes(id as usize, &Ray { tmax, ..*ray }))
+                {
                     hit = true;
                     Visit::Stop
                 } else {

@@ -1,9 +1,11 @@
 //! A triangle mesh with its own CWBVH: the bottom level of the two-level BVH.
 //!
-//! Triangle vertices are stored a second time in BVH leaf order, so the hot loop reads them
-//! contiguously; `order` maps a leaf slot back to the file's triangle index for attributes.
-use super::triangle::{TriHit, TriSoa, WatertightRay};
-use super::wide::{BoxRay, Visit, WideBvh};
+//! Triangle vertices are stored a second time, four triangles to a packet per BVH leaf, so a
+//! leaf is one SIMD test; `order` maps a packet lane back to the file's triangle index for
+//! attributes.
+use super::bvh8::{BoxRay, Bvh8, Visit};
+use super::tri_packet::{PACKET, TriPacket};
+use super::triangle::{TriHit, WatertightRay};
 use crate::mesh::MeshData;
 use glam::{Vec2, Vec3A};
 use obvhs::aabb::Aabb;
@@ -14,14 +16,14 @@ const SLOW_BUILD_BELOW: usize = 100_000;
 /// A mesh ready for tracing, shared by all its instances.
 pub struct Mesh {
     pub data: MeshData,
-    /// Triangle vertices in BVH order, by coordinate.
-    tris: Vec<TriSoa>,
-    /// Per BVH slot: the three vertices and the unit geometric normal, for shading.
-    surf: Vec<[Vec3A; 4]>,
-    /// BVH slot -> triangle index in `data.triangles`.
+    /// Per BVH leaf, its triangles' vertices.
+    packets: Vec<TriPacket>,
+    /// Packet lane (`PACKET·leaf + lane`) -> triangle index in `data.triangles`.
     order: Vec<u32>,
-    /// obvhs's CWBVH over `tris`, decoded for traversal.
-    bvh: WideBvh,
+    /// Triangles in the BVH (pre-split triangles count once per leaf they are in).
+    triangles: usize,
+    /// obvhs's CWBVH, decoded for traversal.
+    bvh: Bvh8,
     pub bounds: Aabb,
     /// Seconds spent building the BVH.
     pub build_seconds: f64,
@@ -31,7 +33,7 @@ pub struct Mesh {
 #[derive(Clone, Copy, Debug)]
 pub struct MeshHit {
     pub tri: u32,
-    /// The triangle's BVH slot.
+    /// The triangle's packet lane, `PACKET·leaf + lane`.
     pub slot: u32,
     pub t: f32,
     pub b1: f32,
@@ -64,13 +66,8 @@ impl Mesh {
                 ids.push(i as u32);
             }
         }
-        let (bvh, tris, order, bounds) = if prims.is_empty() {
-            (
-                WideBvh::default(),
-                Vec::<TriSoa>::new(),
-                Vec::new(),
-                Aabb::empty(),
-            )
+        let (bvh, packets, order, bounds) = if prims.is_empty() {
+            (Bvh8::default(), Vec::new(), Vec::new(), Aabb::empty())
         } else {
             // Small meshes get the best tree; large ones obvhs's fast build, which on the
             // 1M-triangle sphere builds ~15% faster than its medium build, traces coherent rays
@@ -80,40 +77,40 @@ impl Mesh {
             } else {
                 obvhs::BvhBuildParams::fast_build()
             };
-            let bvh = obvhs::cwbvh::builder::build_cwbvh_from_tris(
+            let cw = obvhs::cwbvh::builder::build_cwbvh_from_tris(
                 &prims,
                 params,
                 &mut std::time::Duration::default(),
             );
-            let order: Vec<u32> = bvh
-                .primitive_indices
-                .iter()
-                .map(|&p| ids[p as usize])
-                .collect();
-            let tris = bvh
-                .primitive_indices
-                .iter()
-                .map(|&p| {
-                    let t = &prims[p as usize];
-                    TriSoa::new(&[t.v0, t.v1, t.v2])
-                })
-                .collect();
-            let bounds = bvh.total_aabb;
-            (WideBvh::new(&bvh), tris, order, bounds)
+            let bvh = Bvh8::new(&cw);
+            let mut packets = Vec::with_capacity(bvh.leaves.len());
+            let mut order = Vec::with_capacity(bvh.leaves.len() * PACKET);
+            for leaf in &bvh.leaves {
+                let range = leaf.first as usize..(leaf.first + leaf.count) as usize;
+                let tris: Vec<[Vec3A; 3]> = cw.primitive_indices[range.clone()]
+                    .iter()
+                    .map(|&p| {
+                        let t = &prims[p as usize];
+                        [t.v0, t.v1, t.v2]
+                    })
+                    .collect();
+                packets.push(TriPacket::new(&tris));
+                for lane in 0..PACKET {
+                    order.push(
+                        cw.primitive_indices[range.clone()]
+                            .get(lane)
+                            .map_or(u32::MAX, |&p| ids[p as usize]),
+                    );
+                }
+            }
+            (bvh, packets, order, cw.total_aabb)
         };
-        let surf = order
-            .iter()
-            .map(|&i| {
-                let v = data.triangles[i as usize].map(|k| Vec3A::from(data.positions[k as usize]));
-                let ng = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or(Vec3A::Z);
-                [v[0], v[1], v[2], ng]
-            })
-            .collect();
+        let triangles = order.iter().filter(|&&i| i != u32::MAX).count();
         Mesh {
             data,
-            tris,
-            surf,
+            packets,
             order,
+            triangles,
             bvh,
             bounds,
             build_seconds: start.elapsed().as_secs_f64(),
@@ -122,13 +119,13 @@ impl Mesh {
 
     /// Number of triangles in the BVH.
     pub fn triangle_count(&self) -> usize {
-        self.tris.len()
+        self.triangles
     }
 
     /// Closest hit with `0 < t < tmax`, in the mesh's own space.
     #[inline]
     pub fn intersect(&self, o: Vec3A, d: Vec3A, tmax: f32) -> Option<MeshHit> {
-        if self.tris.is_empty() {
+        if self.packets.is_empty() {
             return None;
         }
         let wr = WatertightRay::new(o, d);
@@ -148,10 +145,17 @@ impl Mesh {
     ) -> Option<MeshHit> {
         let mut best: Option<(u32, TriHit)> = None;
         let ray = BoxRay::new(wr.origin(), d);
-        self.bvh.traverse(&ray, tmax, |id, tmax| {
-            match wr.intersect_soa_k::<KZ>(&self.tris[id as usize], tmax) {
-                Some(h) => {
-                    best = Some((id, h));
+        let simd = crate::render::isa::current().simd();
+        self.bvh.traverse(&ray, tmax, |leaf, tmax| {
+            let packet = &self.packets[leaf as usize];
+            let hit = if simd {
+                wr.intersect_packet::<KZ>(packet, tmax)
+            } else {
+                wr.intersect_lanes::<KZ>(packet, tmax)
+            };
+            match hit {
+                Some((lane, h)) => {
+                    best = Some((leaf * PACKET as u32 + lane as u32, h));
                     Visit::Closer(h.t)
                 }
                 None => Visit::Continue,
@@ -169,7 +173,7 @@ impl Mesh {
     /// True when anything lies in `(0, tmax)`.
     #[inline]
     pub fn occluded(&self, o: Vec3A, d: Vec3A, tmax: f32) -> bool {
-        if self.tris.is_empty() {
+        if self.packets.is_empty() {
             return false;
         }
         let wr = WatertightRay::new(o, d);
@@ -184,11 +188,15 @@ impl Mesh {
     fn occluded_k<const KZ: usize>(&self, wr: &WatertightRay, d: Vec3A, tmax: f32) -> bool {
         let ray = BoxRay::new(wr.origin(), d);
         let mut hit = false;
-        self.bvh.traverse(&ray, tmax, |id, tmax| {
-            if wr
-                .intersect_soa_k::<KZ>(&self.tris[id as usize], tmax)
-                .is_some()
-            {
+        let simd = crate::render::isa::current().simd();
+        self.bvh.traverse_any(&ray, tmax, |leaf, tmax| {
+            let packet = &self.packets[leaf as usize];
+            let any = if simd {
+                wr.intersect_packet::<KZ>(packet, tmax).is_some()
+            } else {
+                wr.intersect_lanes::<KZ>(packet, tmax).is_some()
+            };
+            if any {
                 hit = true;
                 Visit::Stop
             } else {
@@ -198,16 +206,19 @@ impl Mesh {
         hit
     }
 
-    /// Object-space position, unit geometric normal (from the winding), shading normal
-    /// (interpolated, unnormalised; if the file has normals) and UV of a hit.
+    /// The vertices of the triangle in packet lane `slot`.
     #[inline]
+    fn vertices(&self, slot: u32) -> [Vec3A; 3] {
+        self.packets[slot as usize / PACKET].vertices(slot as usize % PACKET)
+    }
+
     /// The mesh-space tangent ∂p/∂u of the hit triangle from its vertex UVs; zero when the
     /// mesh has no UVs or the triangle's UVs are degenerate.
     pub fn tangent(&self, h: &MeshHit) -> Vec3A {
         let Some(uvs) = &self.data.uvs else {
             return Vec3A::ZERO;
         };
-        let [p0, p1, p2, _] = self.surf[h.slot as usize];
+        let [p0, p1, p2] = self.vertices(h.slot);
         let idx = self.data.triangles[h.tri as usize];
         let [t0, t1, t2] = idx.map(|k| uvs[k as usize]);
         let (d1, d2) = (t1 - t0, t2 - t0);
@@ -219,8 +230,12 @@ impl Mesh {
         if t.is_finite() { t } else { Vec3A::ZERO }
     }
 
+    /// Object-space position, unit geometric normal (from the winding), shading normal
+    /// (interpolated, unnormalised; if the file has normals) and UV of a hit.
+    #[inline]
     pub fn surface(&self, h: &MeshHit) -> (Vec3A, Vec3A, Option<Vec3A>, Vec2) {
-        let [p0, p1, p2, ng] = self.surf[h.slot as usize];
+        let [p0, p1, p2] = self.vertices(h.slot);
+        let ng = (p1 - p0).cross(p2 - p0).normalize_or(Vec3A::Z);
         let b0 = 1.0 - h.b1 - h.b2;
         let pos = p0 * b0 + p1 * h.b1 + p2 * h.b2;
         let (ns, uv) = if self.data.normals.is_none() && self.data.uvs.is_none() {

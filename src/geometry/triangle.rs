@@ -2,17 +2,18 @@
 //! uses: the ray is made the +z axis by a permutation and a shear computed once per ray, and
 //! the three edge functions are evaluated in 2D. Edges shared by two triangles are never
 //! missed by both; when an edge function is exactly zero it is recomputed in f64.
-use glam::{Vec3A, Vec3Swizzles, Vec4, Vec4Swizzles};
+use glam::{Vec3A, Vec3Swizzles};
 
 /// Per-ray precomputation: the permutation and shear. The permutation makes the ray's
 /// dominant axis `z`; it is applied with fixed swizzles chosen by [`WatertightRay::kz`], so
 /// the hot loop never indexes vectors dynamically.
 #[derive(Clone, Copy, Debug)]
 pub struct WatertightRay {
-    o: Vec3A,
+    pub(super) o: Vec3A,
     /// The dominant axis of the direction: 0, 1 or 2.
     pub kz: usize,
-    s: [f32; 3],
+    /// The shear `(sx, sy, sz)`.
+    pub(super) s: [f32; 3],
 }
 
 /// A triangle hit: the parameter and the barycentric weights of vertices 1 and 2.
@@ -21,25 +22,6 @@ pub struct TriHit {
     pub t: f32,
     pub b1: f32,
     pub b2: f32,
-}
-
-/// A triangle stored by coordinate for [`WatertightRay::intersect_soa_k`]: lane `i` of `x`,
-/// `y`, `z` is vertex `i`; lane 3 is unused.
-#[derive(Clone, Copy, Debug)]
-pub struct TriSoa {
-    pub x: Vec4,
-    pub y: Vec4,
-    pub z: Vec4,
-}
-
-impl TriSoa {
-    pub fn new(v: &[Vec3A; 3]) -> Self {
-        TriSoa {
-            x: Vec4::new(v[0].x, v[1].x, v[2].x, 0.0),
-            y: Vec4::new(v[0].y, v[1].y, v[2].y, 0.0),
-            z: Vec4::new(v[0].z, v[1].z, v[2].z, 0.0),
-        }
-    }
 }
 
 /// Rotates the axes so that `KZ` becomes `z`: `(kx, ky, kz) = (KZ+1, KZ+2, KZ) mod 3`.
@@ -86,66 +68,6 @@ impl WatertightRay {
             1 => self.intersect_k::<1>(v, tmax),
             _ => self.intersect_k::<2>(v, tmax),
         }
-    }
-
-    /// [`WatertightRay::intersect_k`] on a [`TriSoa`]: the three vertices are translated,
-    /// sheared and crossed side by side in SIMD lanes. Every lane performs exactly the scalar
-    /// version's operations in its order, so the result is bit-identical to it.
-    #[inline(always)]
-    pub fn intersect_soa_k<const KZ: usize>(&self, v: &TriSoa, tmax: f32) -> Option<TriHit> {
-        let [sx, sy, sz] = self.s;
-        let dx = v.x - Vec4::splat(self.o.x);
-        let dy = v.y - Vec4::splat(self.o.y);
-        let dz = v.z - Vec4::splat(self.o.z);
-        // The permutation of `permute::<KZ>`, applied to whole coordinate vectors.
-        let (px, py, pz) = match KZ {
-            0 => (dy, dz, dx),
-            1 => (dz, dx, dy),
-            _ => (dx, dy, dz),
-        };
-        let x = px + Vec4::splat(sx) * pz;
-        let y = py + Vec4::splat(sy) * pz;
-        // Lane i: the edge function opposite vertex i.
-        let e = x.yzxw() * y.zxyw() - y.yzxw() * x.zxyw();
-        let neg = e.cmplt(Vec4::ZERO).bitmask() & 7;
-        let pos = e.cmpgt(Vec4::ZERO).bitmask() & 7;
-        if neg != 0 && pos != 0 {
-            return None;
-        }
-        let (mut e0, mut e1, mut e2) = (e.x, e.y, e.z);
-        if e.cmpeq(Vec4::ZERO).bitmask() & 7 != 0 {
-            let f =
-                |a: f32, b: f32, c: f32, d: f32| (a as f64 * b as f64 - c as f64 * d as f64) as f32;
-            let (p0x, p1x, p2x) = (x.x, x.y, x.z);
-            let (p0y, p1y, p2y) = (y.x, y.y, y.z);
-            e0 = f(p1x, p2y, p1y, p2x);
-            e1 = f(p2x, p0y, p2y, p0x);
-            e2 = f(p0x, p1y, p0y, p1x);
-            if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
-                return None;
-            }
-        }
-        let det = e0 + e1 + e2;
-        if det == 0.0 {
-            return None;
-        }
-        let t_scaled = (e0 * pz.x + e1 * pz.y + e2 * pz.z) * sz;
-        if det < 0.0 && (t_scaled >= 0.0 || t_scaled < tmax * det) {
-            return None;
-        }
-        if det > 0.0 && (t_scaled <= 0.0 || t_scaled > tmax * det) {
-            return None;
-        }
-        let inv = 1.0 / det;
-        let t = t_scaled * inv;
-        if !(t > 0.0 && t < tmax) {
-            return None;
-        }
-        Some(TriHit {
-            t,
-            b1: e1 * inv,
-            b2: e2 * inv,
-        })
     }
 
     /// [`WatertightRay::intersect`] for a ray whose dominant axis is `KZ` (must equal `kz`).
@@ -254,58 +176,6 @@ mod tests {
                 "a ray through the shared edge at {target} from {o} leaked"
             );
         }
-    }
-
-    #[test]
-    fn the_simd_test_is_bit_identical_to_the_scalar_one() {
-        let mut s = 987654321u32;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 17;
-            s ^= s << 5;
-            s as f32 / u32::MAX as f32 * 4.0 - 2.0
-        };
-        let mut hits = 0;
-        for i in 0..50_000 {
-            let mut v = [
-                vec3a(next(), next(), next()),
-                vec3a(next(), next(), next()),
-                Vec3A::ZERO,
-            ];
-            // Every fourth triangle shares an exactly representable edge point with the ray.
-            v[2] = if i % 4 == 0 {
-                vec3a(0.5, 0.25, 0.0)
-            } else {
-                vec3a(next(), next(), next())
-            };
-            let o = vec3a(next(), next(), next());
-            let d = if i % 4 == 0 {
-                vec3a(0.5, 0.25, 0.0) - o
-            } else {
-                vec3a(next(), next(), next())
-            };
-            let r = WatertightRay::new(o, d);
-            let soa = TriSoa::new(&v);
-            let (a, b) = match r.kz {
-                0 => (
-                    r.intersect_k::<0>(&v, 10.0),
-                    r.intersect_soa_k::<0>(&soa, 10.0),
-                ),
-                1 => (
-                    r.intersect_k::<1>(&v, 10.0),
-                    r.intersect_soa_k::<1>(&soa, 10.0),
-                ),
-                _ => (
-                    r.intersect_k::<2>(&v, 10.0),
-                    r.intersect_soa_k::<2>(&soa, 10.0),
-                ),
-            };
-            hits += a.is_some() as u32;
-            let bits =
-                |h: Option<TriHit>| h.map(|h| (h.t.to_bits(), h.b1.to_bits(), h.b2.to_bits()));
-            assert_eq!(bits(a), bits(b), "triangle {v:?}, ray {o} {d}");
-        }
-        assert!(hits > 1000);
     }
 
     #[test]

@@ -7,12 +7,14 @@ pub mod analytic;
 pub mod convergence;
 pub mod error;
 pub mod film;
+pub mod isa;
 pub mod plot;
 pub mod settings;
 pub mod stats;
 pub mod tile;
 
 pub use film::Film;
+pub use isa::Isa;
 pub use settings::Settings;
 pub use stats::RenderStats;
 pub use tile::{Rect, TileResult, render_tile};

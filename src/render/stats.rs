@@ -17,6 +17,8 @@ pub struct RenderStats {
     pub max_depth: u32,
     pub seed: u64,
     pub bvh_build_seconds: f64,
+    /// The instruction-set level of this process's tile kernel (`DISTRAY_ISA`).
+    pub isa: String,
     /// The server's CPU time as a share of the render's wall time.
     pub server_cpu_share: f64,
     /// The render's own estimate of its relMSE (see [`super::error`]).
@@ -51,6 +53,7 @@ impl RenderStats {
             max_depth: settings.max_depth,
             seed: settings.seed,
             bvh_build_seconds: 0.0,
+            isa: crate::render::isa::current().name().into(),
             server_cpu_share: per(r.server_cpu_seconds),
             est_rel_mse: r.est_rel_mse,
             reference: None,

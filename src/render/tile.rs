@@ -56,7 +56,23 @@ pub struct TileResult {
 /// render; samples beyond the grid are uniform) and uniform
 /// in the pixel square for the path tracer: a box filter either way. Samples are summed in index
 /// order.
+///
+/// The tile runs at the process's instruction-set level ([`super::isa::current`]), which gives
+/// the same bytes as every other level.
 pub fn render_tile(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &Settings,
+    rect: Rect,
+    samples: std::ops::Range<u32>,
+    scratch: &mut Scratch,
+) -> TileResult {
+    super::isa::current().run(|| render_tile_at(scene, camera, settings, rect, samples, scratch))
+}
+
+/// [`render_tile`], inlined into each level's entry.
+#[inline(always)]
+fn render_tile_at(
     scene: &Scene,
     camera: &Camera,
     settings: &Settings,
