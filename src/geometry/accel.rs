@@ -131,6 +131,7 @@ impl Accel {
     }
 
     /// The closest hit along `ray` in `(0, ray.tmax)`.
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<RawHit> {
         let mut best: Option<RawHit> = None;
         let mut tmax = ray.tmax;
@@ -206,7 +207,7 @@ impl Accel {
     }
 
     /// True when top-level primitive `id` blocks `ray`.
-    #[inline]
+    #[inline(always)]
     fn occludes(&self, id: usize, ray: &Ray) -> bool {
         match &self.prims[id].shape {
             Shape::Sphere(s) => s.intersect(ray).is_some(),
@@ -219,6 +220,7 @@ impl Accel {
     }
 
     /// True when anything lies along `ray` in `(0, ray.tmax)`.
+    #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
         if self.planes.iter().any(|(p, _)| p.intersect(ray).is_some()) {
             return true;

@@ -3,9 +3,8 @@
 //! The tree is obvhs's CWBVH (its topology and leaves unchanged); each node's quantised child
 //! boxes are decoded once, widened by one ulp so they stay conservative, and stored plane by
 //! plane in eight lanes, one per child. The traversal:
-//! - tests all eight children of a node in one pass over `[f32; 8]` lanes, which the compiler
-//!   turns into one AVX (or two SSE) operations per plane, with the near and far planes chosen
-//!   once per ray from the signs of its direction;
+//! - tests all eight children of a node in one pass, two groups of four SIMD lanes, with the
+//!   near and far planes chosen once per ray from the signs of its direction;
 //! - visits the children it hits nearest first, pushing the others with their entry distance;
 //! - drops a popped entry whose distance is already beyond the closest hit (cull on pop).
 //!
@@ -16,8 +15,8 @@
 //! The slab test is the robust one of pbrt-v4: the true reciprocal direction (infinities
 //! allowed), NaNs (a ray in a slab's plane) ignored by the operand order of `min`/`max`, and
 //! the far distance enlarged by `1 + 2γ₃` so rounding never loses a box the ray touches.
-use super::lanes::{max, min};
-use glam::Vec3A;
+use super::lanes::{max4, min4};
+use glam::{Vec3A, Vec4};
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::node::CwBvhNode;
 
@@ -123,7 +122,9 @@ impl Bvh8 {
             return;
         }
         // Small trees get a small stack, so that its initialisation costs next to nothing.
-        if self.stack_size <= 32 {
+        if self.stack_size <= 16 {
+            self.traverse_in::<F, true>(&mut [(0, 0.0); 16], ray, tmax, leaf)
+        } else if self.stack_size <= 32 {
             self.traverse_in::<F, true>(&mut [(0, 0.0); 32], ray, tmax, leaf)
         } else if self.stack_size <= 256 {
             self.traverse_in::<F, true>(&mut [(0, 0.0); 256], ray, tmax, leaf)
@@ -140,7 +141,9 @@ impl Bvh8 {
         if self.nodes.is_empty() {
             return;
         }
-        if self.stack_size <= 32 {
+        if self.stack_size <= 16 {
+            self.traverse_in::<F, false>(&mut [(0, 0.0); 16], ray, tmax, leaf)
+        } else if self.stack_size <= 32 {
             self.traverse_in::<F, false>(&mut [(0, 0.0); 32], ray, tmax, leaf)
         } else if self.stack_size <= 256 {
             self.traverse_in::<F, false>(&mut [(0, 0.0); 256], ray, tmax, leaf)
@@ -231,30 +234,33 @@ impl Bvh8 {
 
 impl Node8 {
     /// The mask of children whose boxes the ray enters before `tmax`, and their entry
-    /// distances.
+    /// distances. The eight lanes are two groups of four, each one SIMD operation per step.
     #[inline(always)]
     fn intersect(&self, ray: &BoxRay, tmax: f32) -> (u32, [f32; 8]) {
-        let mut tn = [0.0f32; 8];
-        let mut tf = [f32::INFINITY; 8];
-        for a in 0..3 {
-            // `% 6` keeps the indices in range without bounds checks.
-            let near = &self.planes[ray.near[a] % 6];
-            let far = &self.planes[(ray.near[a] ^ 1) % 6];
-            let (o, inv) = (ray.o[a], ray.inv[a]);
-            for i in 0..8 {
-                // `max`/`min` return their second operand when the first is NaN.
-                tn[i] = max((near[i] - o) * inv, tn[i]);
-                tf[i] = min((far[i] - o) * inv, tf[i]);
-            }
-        }
+        let tmax4 = Vec4::splat(tmax);
         let mut mask = 0u32;
-        for i in 0..8 {
+        let mut tnear = [0.0f32; 8];
+        for h in 0..2 {
+            let mut tn = Vec4::ZERO;
+            let mut tf = Vec4::INFINITY;
+            for a in 0..3 {
+                // `% 6` keeps the indices in range without bounds checks.
+                let near = &self.planes[ray.near[a] % 6];
+                let far = &self.planes[(ray.near[a] ^ 1) % 6];
+                let (o, inv) = (Vec4::splat(ray.o[a]), Vec4::splat(ray.inv[a]));
+                let n = Vec4::from_slice(&near[4 * h..4 * h + 4]);
+                let f = Vec4::from_slice(&far[4 * h..4 * h + 4]);
+                // `max4`/`min4` return their second operand when the first is NaN.
+                tn = max4((n - o) * inv, tn);
+                tf = min4((f - o) * inv, tf);
+            }
             // The far distances are enlarged once, after their minimum: scaling by a positive
             // constant is monotonic under rounding, so this equals scaling each one.
-            let far = min(tf[i] * FAR_SCALE, tmax);
-            mask |= ((tn[i] <= far) as u32) << i;
+            let tf = min4(tf * FAR_SCALE, tmax4);
+            mask |= tn.cmple(tf).bitmask() << (4 * h);
+            tnear[4 * h..4 * h + 4].copy_from_slice(&tn.to_array());
         }
-        (mask, tn)
+        (mask, tnear)
     }
 }
 
@@ -272,8 +278,8 @@ fn decode(n: &CwBvhNode, leaves: &mut Vec<Leaf>) -> Node8 {
     };
     for slot in 0..8 {
         let empty = n.is_child_empty(slot);
-        for a in 0..3 {
-            for side in 0..2 {
+        for (a, sides) in q.iter().enumerate() {
+            for (side, bytes) in sides.iter().enumerate() {
                 node.planes[2 * a + side][slot] = if empty {
                     if side == 0 {
                         f32::INFINITY
@@ -281,7 +287,7 @@ fn decode(n: &CwBvhNode, leaves: &mut Vec<Leaf>) -> Node8 {
                         f32::NEG_INFINITY
                     }
                 } else {
-                    let v = p[a] + e[a] * q[a][side][slot] as f32;
+                    let v = p[a] + e[a] * bytes[slot] as f32;
                     if side == 0 {
                         v.next_down()
                     } else {

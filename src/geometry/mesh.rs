@@ -69,13 +69,13 @@ impl Mesh {
         let (bvh, packets, order, bounds) = if prims.is_empty() {
             (Bvh8::default(), Vec::new(), Vec::new(), Aabb::empty())
         } else {
-            // Small meshes get the best tree; large ones obvhs's fast build, which on the
-            // 1M-triangle sphere builds ~15% faster than its medium build, traces coherent rays
-            // faster and incoherent ones as fast.
+            // Small meshes get the best tree; large ones obvhs's very fast build: on the
+            // 1M-triangle sphere it builds in 78% of the time of its fast build and 32% of its
+            // slow one, and traces coherent and incoherent rays as fast as either or faster.
             let params = if prims.len() < SLOW_BUILD_BELOW {
                 obvhs::BvhBuildParams::slow_build()
             } else {
-                obvhs::BvhBuildParams::fast_build()
+                obvhs::BvhBuildParams::very_fast_build()
             };
             let cw = obvhs::cwbvh::builder::build_cwbvh_from_tris(
                 &prims,
@@ -87,20 +87,15 @@ impl Mesh {
             let mut order = Vec::with_capacity(bvh.leaves.len() * PACKET);
             for leaf in &bvh.leaves {
                 let range = leaf.first as usize..(leaf.first + leaf.count) as usize;
-                let tris: Vec<[Vec3A; 3]> = cw.primitive_indices[range.clone()]
-                    .iter()
-                    .map(|&p| {
-                        let t = &prims[p as usize];
-                        [t.v0, t.v1, t.v2]
-                    })
-                    .collect();
-                packets.push(TriPacket::new(&tris));
+                let members = &cw.primitive_indices[range];
+                let mut tris = [[Vec3A::ZERO; 3]; PACKET];
+                for (t, &p) in tris.iter_mut().zip(members) {
+                    let p = &prims[p as usize];
+                    *t = [p.v0, p.v1, p.v2];
+                }
+                packets.push(TriPacket::new(&tris[..members.len()]));
                 for lane in 0..PACKET {
-                    order.push(
-                        cw.primitive_indices[range.clone()]
-                            .get(lane)
-                            .map_or(u32::MAX, |&p| ids[p as usize]),
-                    );
+                    order.push(members.get(lane).map_or(u32::MAX, |&p| ids[p as usize]));
                 }
             }
             (bvh, packets, order, cw.total_aabb)
@@ -123,7 +118,7 @@ impl Mesh {
     }
 
     /// Closest hit with `0 < t < tmax`, in the mesh's own space.
-    #[inline]
+    #[inline(always)]
     pub fn intersect(&self, o: Vec3A, d: Vec3A, tmax: f32) -> Option<MeshHit> {
         if self.packets.is_empty() {
             return None;
@@ -171,7 +166,7 @@ impl Mesh {
     }
 
     /// True when anything lies in `(0, tmax)`.
-    #[inline]
+    #[inline(always)]
     pub fn occluded(&self, o: Vec3A, d: Vec3A, tmax: f32) -> bool {
         if self.packets.is_empty() {
             return false;

@@ -34,7 +34,7 @@ pub struct Integrator {
 
 impl Integrator {
     /// Radiance arriving along `ray` (unit direction) from the scene.
-    #[inline]
+    #[inline(always)]
     pub fn radiance(
         &self,
         scene: &Scene,

@@ -27,6 +27,7 @@ pub struct Branch {
 }
 
 /// Radiance along `ray` by Whitted ray tracing.
+#[inline(always)]
 pub fn radiance(
     scene: &Scene,
     ray: Ray,

@@ -41,7 +41,7 @@ pub struct LightSample {
 impl Light {
     /// Samples the light from `p_ref` with the square sample `u`. `None` when the sample
     /// carries no light (the back of a one-sided emitter, a degenerate configuration).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, p_ref: Vec3, u: Vec2) -> Option<LightSample> {
         match self {
             Light::Point(l) => l.sample(p_ref),

@@ -82,6 +82,7 @@ pub struct SurfaceHit {
 
 impl Scene {
     /// The closest hit along the ray.
+    #[inline(always)]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
         let h = self.accel.intersect(ray)?;
         let object = self.accel.object_of(&h.prim);
@@ -179,7 +180,7 @@ impl Scene {
     }
 
     /// True when the ray is blocked before `ray.tmax`.
-    #[inline]
+    #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
         self.accel.occluded(ray)
     }
