@@ -1,8 +1,8 @@
 //! A triangle mesh with its own CWBVH: the bottom level of the two-level BVH.
 //!
-//! Triangle vertices are stored a second time, four triangles to a packet per BVH leaf, so a
-//! leaf is one SIMD test; `order` maps a packet lane back to the file's triangle index for
-//! attributes.
+//! Triangle vertices are stored a second time, four triangles to a packet, the triangles of
+//! neighbouring BVH leaves together, so a leaf is one SIMD test and a packet is one cache line
+//! and a half; `order` maps a packet lane back to the file's triangle index for attributes.
 use super::bvh8::{BoxRay, Bvh8, Visit};
 use super::tri_packet::{PACKET, TriPacket};
 use super::triangle::{TriHit, WatertightRay};
@@ -16,8 +16,10 @@ const SLOW_BUILD_BELOW: usize = 100_000;
 /// A mesh ready for tracing, shared by all its instances.
 pub struct Mesh {
     pub data: MeshData,
-    /// Per BVH leaf, its triangles' vertices.
+    /// The triangles' vertices, four to a packet.
     packets: Vec<TriPacket>,
+    /// Per BVH leaf, the packet that holds its triangles (with those of neighbouring leaves).
+    leaf_packet: Vec<u32>,
     /// Packet lane (`PACKET·leaf + lane`) -> triangle index in `data.triangles`.
     order: Vec<u32>,
     /// Triangles in the BVH (pre-split triangles count once per leaf they are in).
@@ -66,8 +68,14 @@ impl Mesh {
                 ids.push(i as u32);
             }
         }
-        let (bvh, packets, order, bounds) = if prims.is_empty() {
-            (Bvh8::default(), Vec::new(), Vec::new(), Aabb::empty())
+        let (bvh, packets, order, leaf_packet, bounds) = if prims.is_empty() {
+            (
+                Bvh8::default(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+                Aabb::empty(),
+            )
         } else {
             // Small meshes get the best tree; large ones obvhs's very fast build: on the
             // 1M-triangle sphere it builds in 78% of the time of its fast build and 32% of its
@@ -83,27 +91,45 @@ impl Mesh {
                 &mut std::time::Duration::default(),
             );
             let bvh = Bvh8::new(&cw);
-            let mut packets = Vec::with_capacity(bvh.leaves.len());
-            let mut order = Vec::with_capacity(bvh.leaves.len() * PACKET);
+            // Consecutive leaves (siblings first: a node's leaves are consecutive) share a
+            // packet while their triangles fit; a leaf never straddles two packets.
+            let mut packets = Vec::with_capacity(bvh.leaves.len() / 2 + 1);
+            let mut order = Vec::with_capacity(bvh.leaves.len() * 2 + PACKET);
+            let mut leaf_packet = Vec::with_capacity(bvh.leaves.len());
+            let mut tris: Vec<[Vec3A; 3]> = Vec::with_capacity(PACKET);
+            let mut flush = |tris: &mut Vec<[Vec3A; 3]>, ids: &mut Vec<u32>| {
+                if !tris.is_empty() {
+                    packets.push(TriPacket::new(tris));
+                    order.extend(ids.iter().copied());
+                    order.extend(std::iter::repeat_n(u32::MAX, PACKET - ids.len()));
+                    tris.clear();
+                    ids.clear();
+                }
+            };
+            let mut lane_ids = Vec::with_capacity(PACKET);
+            let mut packet_count = 0u32;
             for leaf in &bvh.leaves {
                 let range = leaf.first as usize..(leaf.first + leaf.count) as usize;
                 let members = &cw.primitive_indices[range];
-                let mut tris = [[Vec3A::ZERO; 3]; PACKET];
-                for (t, &p) in tris.iter_mut().zip(members) {
-                    let p = &prims[p as usize];
-                    *t = [p.v0, p.v1, p.v2];
+                if tris.len() + members.len() > PACKET {
+                    flush(&mut tris, &mut lane_ids);
+                    packet_count += 1;
                 }
-                packets.push(TriPacket::new(&tris[..members.len()]));
-                for lane in 0..PACKET {
-                    order.push(members.get(lane).map_or(u32::MAX, |&p| ids[p as usize]));
+                leaf_packet.push(packet_count);
+                for &p in members {
+                    let t = &prims[p as usize];
+                    tris.push([t.v0, t.v1, t.v2]);
+                    lane_ids.push(ids[p as usize]);
                 }
             }
-            (bvh, packets, order, cw.total_aabb)
+            flush(&mut tris, &mut lane_ids);
+            (bvh, packets, order, leaf_packet, cw.total_aabb)
         };
         let triangles = order.iter().filter(|&&i| i != u32::MAX).count();
         Mesh {
             data,
             packets,
+            leaf_packet,
             order,
             triangles,
             bvh,
@@ -138,20 +164,31 @@ impl Mesh {
         d: Vec3A,
         tmax: f32,
     ) -> Option<MeshHit> {
-        let mut best: Option<(u32, TriHit)> = None;
-        let ray = BoxRay::new(wr.origin(), d);
         let simd = crate::render::isa::current().simd();
-        self.bvh.traverse(&ray, tmax, |leaf, tmax| {
-            let packet = &self.packets[leaf as usize];
-            let hit = if simd {
+        let test = |index: u32, tmax: f32| {
+            let packet = &self.packets[index as usize];
+            if simd {
                 wr.intersect_packet::<KZ>(packet, tmax)
             } else {
                 wr.intersect_lanes::<KZ>(packet, tmax)
-            };
-            match hit {
-                Some((lane, h)) => {
-                    best = Some((leaf * PACKET as u32 + lane as u32, h));
-                    Visit::Closer(h.t)
+            }
+            .map(|(lane, h)| (index * PACKET as u32 + lane as u32, h))
+        };
+        let mut best: Option<(u32, TriHit)> = None;
+        // A packet already tested holds no hit closer than the one found since: skip it when
+        // the next leaf shares it.
+        let mut last = u32::MAX;
+        let ray = BoxRay::new(wr.origin(), d);
+        self.bvh.traverse(&ray, tmax, |leaf, tmax| {
+            let index = self.leaf_packet[leaf as usize];
+            if index == last {
+                return Visit::Continue;
+            }
+            last = index;
+            match test(index, tmax) {
+                Some(h) => {
+                    best = Some(h);
+                    Visit::Closer(h.1.t)
                 }
                 None => Visit::Continue,
             }
@@ -181,17 +218,25 @@ impl Mesh {
 
     #[inline(always)]
     fn occluded_k<const KZ: usize>(&self, wr: &WatertightRay, d: Vec3A, tmax: f32) -> bool {
-        let ray = BoxRay::new(wr.origin(), d);
-        let mut hit = false;
         let simd = crate::render::isa::current().simd();
-        self.bvh.traverse_any(&ray, tmax, |leaf, tmax| {
-            let packet = &self.packets[leaf as usize];
-            let any = if simd {
+        let test = |index: u32, tmax: f32| {
+            let packet = &self.packets[index as usize];
+            if simd {
                 wr.intersect_packet::<KZ>(packet, tmax).is_some()
             } else {
                 wr.intersect_lanes::<KZ>(packet, tmax).is_some()
-            };
-            if any {
+            }
+        };
+        let ray = BoxRay::new(wr.origin(), d);
+        let mut hit = false;
+        let mut last = u32::MAX;
+        self.bvh.traverse_any(&ray, tmax, |leaf, tmax| {
+            let index = self.leaf_packet[leaf as usize];
+            if index == last {
+                return Visit::Continue;
+            }
+            last = index;
+            if test(index, tmax) {
                 hit = true;
                 Visit::Stop
             } else {

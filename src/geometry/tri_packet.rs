@@ -41,9 +41,31 @@ impl TriPacket {
 }
 
 /// The edge function `a·b − c·d` in f64, rounded once, for edges that are exactly zero in f32.
-#[inline(never)]
+#[inline]
 fn edge_f64(a: f32, b: f32, c: f32, d: f32) -> f32 {
     (a as f64 * b as f64 - c as f64 * d as f64) as f32
+}
+
+/// Recomputes in f64 the edge functions of lanes `redo` (which have an edge exactly zero in
+/// f32), and returns `live` without the lanes whose recomputed edges have mixed signs. Out of
+/// line, so that the common path keeps its registers.
+#[cold]
+#[inline(never)]
+fn redo_edges(mut redo: u32, mut live: u32, x: [Vec4; 3], y: [Vec4; 3], e: [&mut Vec4; 3]) -> u32 {
+    while redo != 0 {
+        let l = redo.trailing_zeros() as usize;
+        redo &= redo - 1;
+        let a0 = edge_f64(x[1][l], y[2][l], y[1][l], x[2][l]);
+        let a1 = edge_f64(x[2][l], y[0][l], y[2][l], x[0][l]);
+        let a2 = edge_f64(x[0][l], y[1][l], y[0][l], x[1][l]);
+        e[0][l] = a0;
+        e[1][l] = a1;
+        e[2][l] = a2;
+        if (a0 < 0.0 || a1 < 0.0 || a2 < 0.0) && (a0 > 0.0 || a1 > 0.0 || a2 > 0.0) {
+            live &= !(1 << l);
+        }
+    }
+    live
 }
 
 /// The lanes where any of three masks is set, as bits.
@@ -113,21 +135,15 @@ impl WatertightRay {
             return None;
         }
         // Edges exactly zero in f32 are recomputed in f64 (rare: rays through edges).
-        let mut redo = live & any3(e0.cmpeq(zero), e1.cmpeq(zero), e2.cmpeq(zero));
-        while redo != 0 {
-            let l = redo.trailing_zeros() as usize;
-            redo &= redo - 1;
-            let (a0, a1, a2) = (
-                edge_f64(x1[l], y2[l], y1[l], x2[l]),
-                edge_f64(x2[l], y0[l], y2[l], x0[l]),
-                edge_f64(x0[l], y1[l], y0[l], x1[l]),
+        let redo = live & any3(e0.cmpeq(zero), e1.cmpeq(zero), e2.cmpeq(zero));
+        if redo != 0 {
+            live = redo_edges(
+                redo,
+                live,
+                [x0, x1, x2],
+                [y0, y1, y2],
+                [&mut e0, &mut e1, &mut e2],
             );
-            e0[l] = a0;
-            e1[l] = a1;
-            e2[l] = a2;
-            if (a0 < 0.0 || a1 < 0.0 || a2 < 0.0) && (a0 > 0.0 || a1 > 0.0 || a2 > 0.0) {
-                live &= !(1 << l);
-            }
         }
         let det = e0 + e1 + e2;
         let t_scaled = (e0 * z0 + e1 * z1 + e2 * z2) * Vec4::splat(sz);

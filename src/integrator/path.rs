@@ -21,7 +21,7 @@ use crate::scene::Scene;
 pub const RR_DEPTH: u32 = 5;
 
 /// Radiance along `ray` by path tracing.
-#[inline(always)]
+#[inline]
 pub fn radiance(
     scene: &Scene,
     mut ray: Ray,

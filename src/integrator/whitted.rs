@@ -27,7 +27,7 @@ pub struct Branch {
 }
 
 /// Radiance along `ray` by Whitted ray tracing.
-#[inline(always)]
+#[inline]
 pub fn radiance(
     scene: &Scene,
     ray: Ray,

@@ -115,7 +115,7 @@ impl AreaLight {
     }
 
     /// Samples a point uniformly by area and converts its density to solid angle at `p_ref`.
-    #[inline(always)]
+    #[inline]
     pub fn sample(&self, p_ref: Vec3, u: Vec2) -> Option<LightSample> {
         let (p, n) = self.sample_point(u);
         let d = p - p_ref;

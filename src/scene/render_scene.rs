@@ -82,7 +82,7 @@ pub struct SurfaceHit {
 
 impl Scene {
     /// The closest hit along the ray.
-    #[inline(always)]
+    #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
         let h = self.accel.intersect(ray)?;
         let object = self.accel.object_of(&h.prim);
