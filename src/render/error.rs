@@ -7,22 +7,35 @@
 //! The estimate replaces error² by each pixel's variance of its mean and the reference by
 //! the pixel's own mean: for an unbiased estimator its expectation is the true relMSE to
 //! first order.
+//!
+//! The variance of the mean comes from paired samples ("collapsed strata", Cochran 1977,
+//! §5A.12): the samples of a task are paired neighbour with neighbour in
+//! [`super::tile::pairing_order`], and a pixel keeps Q, the sum over its P = ⌊n/2⌋ pairs of
+//! (a − b)². For independent samples E[(a − b)²] = 2σ², and for one sample in each of n
+//! equal strata E[(a − b)²] = σ_a² + σ_b² + (μ_a − μ_b)², so in both cases
+//! Var[mean] ≈ Q / (2P·n); the last term, the difference of neighbouring strata's means, is
+//! small and keeps the estimate on the safe side. Treating stratified samples as independent
+//! (the sample variance over n) would instead count the spread *between* strata, which
+//! stratification removes: on the Whitted integrator's 6×6 grids that overstated the error by
+//! up to 12×. Every pass of a progressive render starts at an even sample index (4, 8, 16, …),
+//! so P = ⌊n/2⌋ for any n.
 use super::film::{Film, PixelSum};
 use crate::image::RgbImage;
 
 /// The ε of relMSE's denominator.
 pub const REL_EPSILON: f64 = 1e-2;
 
-/// A pixel's mean and the variance of that mean over `spp` samples (sample variance with
-/// Bessel's correction, divided by `spp`; zero below two samples).
+/// A pixel's mean and the variance of that mean over `spp` samples, `Q / (2P·n)` from its
+/// paired differences (see the module doc); zero below two samples.
 pub fn mean_and_variance(p: &PixelSum, spp: u32) -> ([f64; 3], [f64; 3]) {
     let n = spp as f64;
     let mean = p.sum.map(|s| s / n);
+    let pairs = (spp / 2) as f64;
     let var = std::array::from_fn(|c| {
         if spp < 2 {
             0.0
         } else {
-            (p.sum_sq[c] / n - mean[c] * mean[c]).max(0.0) * n / (n - 1.0) / n
+            p.sum_sq[c].max(0.0) / (2.0 * pairs * n)
         }
     });
     (mean, var)
@@ -96,13 +109,17 @@ pub fn error_against(image: &RgbImage, reference: &RgbImage) -> Result<ErrorAgai
 mod tests {
     use super::*;
 
+    /// Pixels of samples already in pairing order.
     fn film_of(samples: &[&[f32]]) -> Film {
         let mut f = Film::new(samples.len() as u32, 1);
         for (p, s) in f.pixels.iter_mut().zip(samples) {
-            for &v in s.iter() {
+            for (k, &v) in s.iter().enumerate() {
                 for c in 0..3 {
                     p.sum[c] += v as f64;
-                    p.sum_sq[c] += (v as f64) * (v as f64);
+                    if k % 2 == 1 {
+                        let d = v as f64 - s[k - 1] as f64;
+                        p.sum_sq[c] += d * d;
+                    }
                 }
             }
         }
@@ -110,18 +127,43 @@ mod tests {
     }
 
     #[test]
-    fn variance_of_the_mean_matches_the_textbook_formula() {
-        let f = film_of(&[&[1.0, 2.0, 3.0, 4.0]]);
+    fn variance_of_the_mean_comes_from_paired_differences() {
+        // Pairs (1, 2) and (3, 5): Q = 1 + 4 = 5, P = 2, n = 4: Var[mean] = 5 / 16.
+        let f = film_of(&[&[1.0, 2.0, 3.0, 5.0]]);
         let (m, v) = mean_and_variance(&f.pixels[0], 4);
-        assert_eq!(m[0], 2.5);
-        // Sample variance 5/3, over 4 samples.
-        assert!((v[1] - 5.0 / 12.0).abs() < 1e-12, "{v:?}");
+        assert_eq!(m[0], 2.75);
+        assert!((v[1] - 5.0 / 16.0).abs() < 1e-12, "{v:?}");
         assert_eq!(mean_and_variance(&f.pixels[0], 1).1, [0.0; 3]);
+        // An odd count leaves the last sample unpaired: P = 2 for n = 5.
+        let f = film_of(&[&[1.0, 2.0, 3.0, 5.0, 9.0]]);
+        let (_, v) = mean_and_variance(&f.pixels[0], 5);
+        assert!((v[0] - 5.0 / 20.0).abs() < 1e-12, "{v:?}");
+    }
+
+    /// For independent samples the paired estimate is unbiased: its mean over many pixels is
+    /// σ²/n.
+    #[test]
+    fn paired_differences_are_unbiased_for_independent_samples() {
+        let mut rng = crate::math::rng::SampleRng::new(3, 0, 0, 0);
+        let (pixels, n) = (20_000, 8);
+        let mut total = 0.0;
+        for _ in 0..pixels {
+            let s: Vec<f32> = (0..n).map(|_| rng.uniform()).collect();
+            let f = film_of(&[&s]);
+            total += mean_and_variance(&f.pixels[0], n as u32).1[0];
+        }
+        // Uniform samples: σ² = 1/12.
+        let want = 1.0 / 12.0 / n as f64;
+        assert!(
+            (total / pixels as f64 / want - 1.0).abs() < 0.03,
+            "{}",
+            total / pixels as f64 / want
+        );
     }
 
     #[test]
     fn estimated_rel_mse_averages_pixels_and_channels() {
-        // A constant pixel contributes 0; the other Var/(m² + ε).
+        // A constant pixel contributes 0; the other Var/(m² + ε), Var = 1 / (2·1·2).
         let f = film_of(&[&[0.5, 0.5], &[0.0, 1.0]]);
         let want = (0.0 + 0.25 / (0.25 + REL_EPSILON)) / 2.0;
         assert!((estimated_rel_mse(&f, 2) - want).abs() < 1e-12);

@@ -3,6 +3,12 @@ use crate::image::RgbImage;
 use crate::render::tile::Rect;
 
 /// Accumulated samples of one pixel.
+///
+/// `sum_sq` is not the sum of squared samples but the sum over sample *pairs* of their squared
+/// difference (see [`super::error`]): the samples of each task are paired in the order of
+/// [`super::tile::pairing_order`], neighbouring strata with each other, so that the variance
+/// estimate is right for stratified samples as well as for independent ones. It costs the same
+/// bytes as a sum of squares.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelSum {
     pub sum: [f64; 3],
@@ -57,8 +63,7 @@ impl Film {
     }
 
     /// Each pixel's estimated variance of its mean over `spp` samples (see
-    /// [`super::error::mean_and_variance`]). For stratified samples it overestimates, which
-    /// only makes bounds built on it looser.
+    /// [`super::error::mean_and_variance`]).
     pub fn variance_image(&self, spp: u32) -> RgbImage {
         RgbImage {
             width: self.width,

@@ -95,6 +95,8 @@ fn render_tile_at(
     let mut counters = Counters::default();
     let mut nan_samples = 0;
     let mut pixels = Vec::with_capacity(rect.pixel_count() as usize);
+    let order = pairing_order(samples.len() as u32, grid);
+    let mut values = vec![[0.0f64; 3]; samples.len()];
     for y in rect.y..rect.y + rect.h {
         for x in rect.x..rect.x + rect.w {
             let mut px = PixelSum::default();
@@ -114,10 +116,16 @@ fn render_tile_at(
                     nan_samples += 1;
                     l = glam::Vec3::ZERO;
                 }
+                let v = [l.x as f64, l.y as f64, l.z as f64];
                 for c in 0..3 {
-                    let v = l[c] as f64;
-                    px.sum[c] += v;
-                    px.sum_sq[c] += v * v;
+                    px.sum[c] += v[c];
+                }
+                values[order[k as usize] as usize] = v;
+            }
+            for pair in values.chunks_exact(2) {
+                for c in 0..3 {
+                    let d = pair[0][c] - pair[1][c];
+                    px.sum_sq[c] += d * d;
                 }
             }
             pixels.push(px);
@@ -131,6 +139,24 @@ fn render_tile_at(
     }
 }
 
+/// The position of each of a task's `n` samples in the order in which they are paired for the
+/// variance estimate ([`super::error`]): consecutive positions form a pair. The first `grid²`
+/// samples (one per stratum of the `grid`×`grid` grid, row by row) come first in boustrophedon
+/// order, so every pair is two neighbouring strata; the independent samples past the grid
+/// follow in index order.
+pub fn pairing_order(n: u32, grid: u32) -> Vec<u32> {
+    (0..n)
+        .map(|k| {
+            if k < grid * grid {
+                let (row, col) = (k / grid, k % grid);
+                row * grid + if row % 2 == 0 { col } else { grid - 1 - col }
+            } else {
+                k
+            }
+        })
+        .collect()
+}
+
 /// The benchmark integrator's tile: every sample is 1, with no camera ray.
 fn constant_tile(rect: Rect, samples: std::ops::Range<u32>) -> TileResult {
     let n = samples.len() as f64;
@@ -139,11 +165,39 @@ fn constant_tile(rect: Rect, samples: std::ops::Range<u32>) -> TileResult {
         pixels: vec![
             PixelSum {
                 sum: [n; 3],
-                sum_sq: [n; 3],
+                sum_sq: [0.0; 3],
             };
             rect.pixel_count() as usize
         ],
         rays: 0,
         nan_samples: 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pairs_are_neighbouring_strata_and_every_sample_has_a_place() {
+        for (n, grid) in [(36, 6), (9, 3), (10, 3), (64, 8), (7, 0), (25, 5)] {
+            let order = pairing_order(n, grid);
+            let mut seen = order.clone();
+            seen.sort_unstable();
+            assert_eq!(seen, (0..n).collect::<Vec<_>>(), "a permutation of 0..{n}");
+            // Invert: which sample sits at each position.
+            let mut at = vec![0u32; n as usize];
+            for (k, &p) in order.iter().enumerate() {
+                at[p as usize] = k as u32;
+            }
+            for pair in at.chunks_exact(2) {
+                let (a, b) = (pair[0], pair[1]);
+                if a < grid * grid && b < grid * grid {
+                    let (ra, ca) = ((a / grid) as i64, (a % grid) as i64);
+                    let (rb, cb) = ((b / grid) as i64, (b % grid) as i64);
+                    assert_eq!((ra - rb).abs() + (ca - cb).abs(), 1, "{n} {grid}: {a} {b}");
+                }
+            }
+        }
     }
 }

@@ -58,13 +58,10 @@ pub fn render(
     (loaded, s, film, stats)
 }
 
-/// Per-pixel mean and variance of the mean, channel `c`.
+/// Per-pixel mean and variance of the mean, channel `c` (the library's estimate).
 pub fn mean_and_var(film: &Film, spp: u32, i: usize, c: usize) -> (f64, f64) {
-    let p = &film.pixels[i];
-    let n = spp as f64;
-    let m = p.sum[c] / n;
-    let var = ((p.sum_sq[c] / n - m * m).max(0.0)) * n / (n - 1.0).max(1.0);
-    (m, var / n)
+    let (m, v) = distray::render::error::mean_and_variance(&film.pixels[i], spp);
+    (m[c], v[c])
 }
 
 /// Agreement of two estimates of one image, in `block`×`block` pixel blocks: for every block
