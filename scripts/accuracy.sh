@@ -13,6 +13,12 @@
 #    image (the diffuse Cornell box at max_depth 2: direct light only), 64x64, against one
 #    shared 8192-spp path-traced reference.
 # 5. analytic-*: three scenes of scenes/analytic/ against their closed-form images.
+# 6. estimate-*: the estimated relMSE against the true one at 64, 256 and 1024 spp, for the
+#    Cornell box (path, 64x64) and bump_sphere, cube_reflect and cube_area (Whitted and path,
+#    32x24), each against a 4096-spp reference of another seed; docs/accuracy/estimate.csv and
+#    the table in estimate.md. The true relMSE is corrected for the reference's own noise
+#    (x 4096 / (4096 + spp), the 1/n share of an unbiased reference).
+#    `--estimate-only` runs just this part.
 #
 # Usage: scripts/accuracy.sh        (about two minutes on 2 cores)
 set -euo pipefail
@@ -21,6 +27,38 @@ cargo build --release -q
 BIN=target/release/distray
 OUT=docs/accuracy
 mkdir -p "$OUT"
+
+estimate_table() {
+  echo "study,spp,est_rel_mse,rel_mse,rel_mse_corrected,ratio" >"$OUT/estimate.csv"
+  for spec in "cornell path 64x64" "bump_sphere whitted 32x24" "bump_sphere path 32x24" \
+    "cube_reflect whitted 32x24" "cube_reflect path 32x24" "cube_area whitted 32x24" \
+    "cube_area path 32x24"; do
+    read -r scene integrator size <<<"$spec"
+    "$BIN" converge "scenes/$scene.toml" --integrator "$integrator" --size "$size" \
+      --reference-spp 4096 --spp 64,256,1024 -o "$OUT/estimate-$scene-$integrator.csv" \
+      2>"$OUT/estimate-$scene-$integrator.log"
+    python3 - "$OUT/estimate-$scene-$integrator.csv" "$scene-$integrator" >>"$OUT/estimate.csv" <<'PY'
+import csv, sys
+for r in csv.DictReader(open(sys.argv[1])):
+    spp, est, true = int(r["spp"]), float(r["est_rel_mse"]), float(r["rel_mse"])
+    corr = true * 4096 / (4096 + spp)
+    print(f"{sys.argv[2]},{spp},{est:.4e},{true:.4e},{corr:.4e},{est / corr:.3f}")
+PY
+    rm -f "$OUT/estimate-$scene-$integrator.csv" "$OUT/estimate-$scene-$integrator.log"
+  done
+  python3 - "$OUT/estimate.csv" >"$OUT/estimate.md" <<'PY'
+import csv, sys
+print("| render | spp | estimated relMSE | true relMSE (corrected) | estimate / truth |")
+print("|---|---|---|---|---|")
+for r in csv.DictReader(open(sys.argv[1])):
+    print(f"| `{r['study']}` | {r['spp']} | {float(r['est_rel_mse']):.3g} | {float(r['rel_mse_corrected']):.3g} | {r['ratio']} |")
+PY
+  cat "$OUT/estimate.md"
+}
+if [ "${1:-}" = --estimate-only ]; then
+  estimate_table
+  exit 0
+fi
 : >"$OUT/slopes.txt"
 
 study() { # name, scene, then converge flags
@@ -54,3 +92,5 @@ study analytic-sphere_light-whitted scenes/analytic/sphere_light.toml --analytic
   --integrator whitted --spp 1,4,16,64,256 --repeats 2
 study analytic-interior_sphere-path scenes/analytic/interior_sphere.toml --analytic \
   --spp 1,4,16,64,256 --repeats 2
+
+estimate_table

@@ -221,3 +221,56 @@ fn a_time_limit_stops_at_the_first_pass_boundary_after_it() {
     assert_eq!(s["spp"], 4, "the first pass always completes");
     assert_eq!(s["passes"].as_array().unwrap().len(), 1);
 }
+
+/// The render's own error estimate against the truth (a reference of another seed, corrected
+/// for its own noise), for a path-traced and a stratified Whitted render. Before the estimate
+/// used second differences of neighbouring strata, the Whitted ratio was 8–12.
+#[test]
+fn the_estimate_tracks_the_true_error_for_both_integrators() {
+    let d = common::temp_dir("estimate");
+    for (scene, integrator, size, lo, hi) in [
+        ("scenes/cornell.toml", "path", "32x32", 0.7, 1.4),
+        ("scenes/bump_sphere.toml", "whitted", "32x24", 0.9, 2.5),
+    ] {
+        let csv = d.join(format!("{integrator}.csv"));
+        let st = common::distray_cmd(600)
+            .current_dir(common::cli::ROOT)
+            .args([
+                "converge",
+                scene,
+                "--integrator",
+                integrator,
+                "--size",
+                size,
+            ])
+            .args([
+                "--reference-spp",
+                "2048",
+                "--spp",
+                "64",
+                "--repeats",
+                "2",
+                "-o",
+            ])
+            .arg(&csv)
+            .output()
+            .unwrap();
+        assert!(
+            st.status.success(),
+            "{}",
+            String::from_utf8_lossy(&st.stderr)
+        );
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let (mut est, mut truth) = (0.0, 0.0);
+        for row in text.lines().skip(1) {
+            let f: Vec<&str> = row.split(',').collect();
+            truth += f[3].parse::<f64>().unwrap() * 2048.0 / (2048.0 + 64.0);
+            est += f[4].parse::<f64>().unwrap();
+        }
+        let ratio = est / truth;
+        assert!(
+            (lo..=hi).contains(&ratio),
+            "{scene} {integrator}: estimate / truth = {ratio:.3}, outside [{lo}, {hi}]"
+        );
+    }
+}

@@ -77,13 +77,14 @@ impl Mesh {
                 Aabb::empty(),
             )
         } else {
-            // Small meshes get the best tree; large ones obvhs's very fast build: on the
-            // 1M-triangle sphere it builds in 78% of the time of its fast build and 32% of its
-            // slow one, and traces coherent and incoherent rays as fast as either or faster.
+            // Small meshes get the best tree; large ones obvhs's fast build. On the 1M-triangle
+            // sphere its very fast build is 20% quicker and traces as fast, but on the `ply`
+            // scene's 204,800-triangle knots it renders 15% slower; the slow build takes 2.4×
+            // as long and traces the sphere 10% slower.
             let params = if prims.len() < SLOW_BUILD_BELOW {
                 obvhs::BvhBuildParams::slow_build()
             } else {
-                obvhs::BvhBuildParams::very_fast_build()
+                obvhs::BvhBuildParams::fast_build()
             };
             let cw = obvhs::cwbvh::builder::build_cwbvh_from_tris(
                 &prims,

@@ -8,37 +8,68 @@
 //! the pixel's own mean: for an unbiased estimator its expectation is the true relMSE to
 //! first order.
 //!
-//! The variance of the mean comes from paired samples ("collapsed strata", Cochran 1977,
-//! §5A.12): the samples of a task are paired neighbour with neighbour in
-//! [`super::tile::pairing_order`], and a pixel keeps Q, the sum over its P = ⌊n/2⌋ pairs of
-//! (a − b)². For independent samples E[(a − b)²] = 2σ², and for one sample in each of n
-//! equal strata E[(a − b)²] = σ_a² + σ_b² + (μ_a − μ_b)², so in both cases
-//! Var[mean] ≈ Q / (2P·n); the last term, the difference of neighbouring strata's means, is
-//! small and keeps the estimate on the safe side. Treating stratified samples as independent
-//! (the sample variance over n) would instead count the spread *between* strata, which
-//! stratification removes: on the Whitted integrator's 6×6 grids that overstated the error by
-//! up to 12×. Every pass of a progressive render starts at an even sample index (4, 8, 16, …),
-//! so P = ⌊n/2⌋ for any n.
+//! The variance of the mean comes from second differences of neighbouring samples. A task's
+//! samples are put in [`super::tile::pairing_order`] (the Whitted integrator's strata in
+//! boustrophedon order, so consecutive samples lie in neighbouring strata; independent
+//! samples as they come), and each pixel keeps, per task of L samples, the sum of
+//! `L / (6(L − 2)) · (x[k−1] − 2x[k] + x[k+1])²` over its L − 2 consecutive triples
+//! ([`task_spread`]). For independent samples E[(x[k−1] − 2x[k] + x[k+1])²] = 6σ²; for one sample
+//! in each of L equal strata it is σ²[k−1] + 4σ²[k] + σ²[k+1] plus the square of the second
+//! difference of the strata's means, which cancels any linear trend across the pixel. So the
+//! kept sum estimates Σσ² over the samples either way, and Var[mean] ≈ sum / n², whatever the
+//! tasks and passes the samples came in. Treating stratified samples as independent (the
+//! sample variance over n) counts the spread *between* strata, which stratification removes:
+//! on the Whitted integrator's 6×6 grids that overstated the error by up to 12×.
+
 use super::film::{Film, PixelSum};
 use crate::image::RgbImage;
 
 /// The ε of relMSE's denominator.
 pub const REL_EPSILON: f64 = 1e-2;
 
-/// A pixel's mean and the variance of that mean over `spp` samples, `Q / (2P·n)` from its
-/// paired differences (see the module doc); zero below two samples.
+/// A pixel's mean and the variance of that mean over `spp` samples, `spread / n²` (see the
+/// module doc); zero below two samples.
 pub fn mean_and_variance(p: &PixelSum, spp: u32) -> ([f64; 3], [f64; 3]) {
     let n = spp as f64;
     let mean = p.sum.map(|s| s / n);
-    let pairs = (spp / 2) as f64;
     let var = std::array::from_fn(|c| {
         if spp < 2 {
             0.0
         } else {
-            p.sum_sq[c].max(0.0) / (2.0 * pairs * n)
+            p.sum_sq[c].max(0.0) / (n * n)
         }
     });
     (mean, var)
+}
+
+/// What one task adds to a pixel's `sum_sq`: an estimate of the sum of its L samples'
+/// variances from their second differences, `samples` in pairing order (see the module doc).
+/// With two samples, their squared difference; with fewer, nothing.
+pub fn task_spread(samples: &[[f64; 3]]) -> [f64; 3] {
+    let l = samples.len();
+    let mut q = [0.0f64; 3];
+    match l {
+        0 | 1 => {}
+        2 => {
+            for (c, q) in q.iter_mut().enumerate() {
+                let d = samples[0][c] - samples[1][c];
+                *q = d * d;
+            }
+        }
+        _ => {
+            for w in samples.windows(3) {
+                for (c, q) in q.iter_mut().enumerate() {
+                    let d = w[0][c] - 2.0 * w[1][c] + w[2][c];
+                    *q += d * d;
+                }
+            }
+            let scale = l as f64 / (6.0 * (l - 2) as f64);
+            for q in &mut q {
+                *q *= scale;
+            }
+        }
+    }
+    q
 }
 
 /// The estimated relMSE of `film` at `spp` samples per pixel: mean over pixels and channels
@@ -109,41 +140,41 @@ pub fn error_against(image: &RgbImage, reference: &RgbImage) -> Result<ErrorAgai
 mod tests {
     use super::*;
 
-    /// Pixels of samples already in pairing order.
+    /// Pixels of one task each, samples already in pairing order.
     fn film_of(samples: &[&[f32]]) -> Film {
         let mut f = Film::new(samples.len() as u32, 1);
         for (p, s) in f.pixels.iter_mut().zip(samples) {
-            for (k, &v) in s.iter().enumerate() {
+            let v: Vec<[f64; 3]> = s.iter().map(|&x| [x as f64; 3]).collect();
+            for x in &v {
                 for c in 0..3 {
-                    p.sum[c] += v as f64;
-                    if k % 2 == 1 {
-                        let d = v as f64 - s[k - 1] as f64;
-                        p.sum_sq[c] += d * d;
-                    }
+                    p.sum[c] += x[c];
                 }
             }
+            p.sum_sq = task_spread(&v);
         }
         f
     }
 
     #[test]
-    fn variance_of_the_mean_comes_from_paired_differences() {
-        // Pairs (1, 2) and (3, 5): Q = 1 + 4 = 5, P = 2, n = 4: Var[mean] = 5 / 16.
+    fn variance_of_the_mean_comes_from_second_differences() {
+        // Triples (1,2,3) and (2,3,5): second differences 0 and 1, scaled by 4 / (6·2):
+        // spread 1/3, Var[mean] = (1/3) / 16.
         let f = film_of(&[&[1.0, 2.0, 3.0, 5.0]]);
         let (m, v) = mean_and_variance(&f.pixels[0], 4);
         assert_eq!(m[0], 2.75);
-        assert!((v[1] - 5.0 / 16.0).abs() < 1e-12, "{v:?}");
+        assert!((v[1] - 1.0 / 48.0).abs() < 1e-12, "{v:?}");
         assert_eq!(mean_and_variance(&f.pixels[0], 1).1, [0.0; 3]);
-        // An odd count leaves the last sample unpaired: P = 2 for n = 5.
-        let f = film_of(&[&[1.0, 2.0, 3.0, 5.0, 9.0]]);
-        let (_, v) = mean_and_variance(&f.pixels[0], 5);
-        assert!((v[0] - 5.0 / 20.0).abs() < 1e-12, "{v:?}");
+        // A linear trend (strata along a gradient) has no spread at all.
+        let f = film_of(&[&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]]);
+        assert_eq!(mean_and_variance(&f.pixels[0], 6).1, [0.0; 3]);
+        // Two samples: their squared difference.
+        let f = film_of(&[&[1.0, 3.0]]);
+        assert_eq!(mean_and_variance(&f.pixels[0], 2).1, [1.0; 3]);
     }
 
-    /// For independent samples the paired estimate is unbiased: its mean over many pixels is
-    /// σ²/n.
+    /// For independent samples the estimate is unbiased: its mean over many pixels is σ²/n.
     #[test]
-    fn paired_differences_are_unbiased_for_independent_samples() {
+    fn second_differences_are_unbiased_for_independent_samples() {
         let mut rng = crate::math::rng::SampleRng::new(3, 0, 0, 0);
         let (pixels, n) = (20_000, 8);
         let mut total = 0.0;
@@ -163,7 +194,7 @@ mod tests {
 
     #[test]
     fn estimated_rel_mse_averages_pixels_and_channels() {
-        // A constant pixel contributes 0; the other Var/(m² + ε), Var = 1 / (2·1·2).
+        // A constant pixel contributes 0; the other Var/(m² + ε), Var = 1 / 2².
         let f = film_of(&[&[0.5, 0.5], &[0.0, 1.0]]);
         let want = (0.0 + 0.25 / (0.25 + REL_EPSILON)) / 2.0;
         assert!((estimated_rel_mse(&f, 2) - want).abs() < 1e-12);

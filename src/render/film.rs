@@ -4,11 +4,10 @@ use crate::render::tile::Rect;
 
 /// Accumulated samples of one pixel.
 ///
-/// `sum_sq` is not the sum of squared samples but the sum over sample *pairs* of their squared
-/// difference (see [`super::error`]): the samples of each task are paired in the order of
-/// [`super::tile::pairing_order`], neighbouring strata with each other, so that the variance
-/// estimate is right for stratified samples as well as for independent ones. It costs the same
-/// bytes as a sum of squares.
+/// `sum_sq` is not the sum of squared samples but each task's [`super::error::task_spread`],
+/// summed: an estimate of the sum of the samples' variances from second differences of
+/// neighbouring strata, so that the variance estimate is right for stratified samples as well
+/// as for independent ones. It costs the same bytes as a sum of squares.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PixelSum {
     pub sum: [f64; 3],

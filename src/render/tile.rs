@@ -122,12 +122,7 @@ fn render_tile_at(
                 }
                 values[order[k as usize] as usize] = v;
             }
-            for pair in values.chunks_exact(2) {
-                for c in 0..3 {
-                    let d = pair[0][c] - pair[1][c];
-                    px.sum_sq[c] += d * d;
-                }
-            }
+            px.sum_sq = super::error::task_spread(&values);
             pixels.push(px);
         }
     }
@@ -139,11 +134,10 @@ fn render_tile_at(
     }
 }
 
-/// The position of each of a task's `n` samples in the order in which they are paired for the
-/// variance estimate ([`super::error`]): consecutive positions form a pair. The first `grid²`
-/// samples (one per stratum of the `grid`×`grid` grid, row by row) come first in boustrophedon
-/// order, so every pair is two neighbouring strata; the independent samples past the grid
-/// follow in index order.
+/// The position of each of a task's `n` samples in the order in which their differences make
+/// the variance estimate ([`super::error`]). The first `grid²` samples (one per stratum of the
+/// `grid`×`grid` grid, row by row) come first in boustrophedon order, so consecutive samples
+/// lie in neighbouring strata; the independent samples past the grid follow in index order.
 pub fn pairing_order(n: u32, grid: u32) -> Vec<u32> {
     (0..n)
         .map(|k| {
