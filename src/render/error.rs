@@ -146,8 +146,8 @@ mod tests {
         for (p, s) in f.pixels.iter_mut().zip(samples) {
             let v: Vec<[f64; 3]> = s.iter().map(|&x| [x as f64; 3]).collect();
             for x in &v {
-                for c in 0..3 {
-                    p.sum[c] += x[c];
+                for (sum, x) in p.sum.iter_mut().zip(x) {
+                    *sum += x;
                 }
             }
             p.sum_sq = task_spread(&v);

@@ -117,8 +117,8 @@ fn render_tile_at(
                     l = glam::Vec3::ZERO;
                 }
                 let v = [l.x as f64, l.y as f64, l.z as f64];
-                for c in 0..3 {
-                    px.sum[c] += v[c];
+                for (sum, v) in px.sum.iter_mut().zip(v) {
+                    *sum += v;
                 }
                 values[order[k as usize] as usize] = v;
             }
