@@ -15,9 +15,15 @@
 # 5. analytic-*: three scenes of scenes/analytic/ against their closed-form images.
 # 6. estimate-*: the estimated relMSE against the true one at 64, 256 and 1024 spp, for the
 #    Cornell box (path, 64x64) and bump_sphere, cube_reflect and cube_area (Whitted and path,
-#    32x24), each against a 4096-spp reference of another seed; docs/accuracy/estimate.csv and
-#    the table in estimate.md. The true relMSE is corrected for the reference's own noise
-#    (x 4096 / (4096 + spp), the 1/n share of an unbiased reference).
+#    48x36; Whitted both in one pass and in progressive passes, as --target-error renders
+#    it); docs/accuracy/estimate.csv and the table in estimate.md. Each sample count is
+#    rendered with four seeds; the truth is half the relMSE between the images of each pair
+#    (pair_rel_mse, normalised by a 4096-spp reference of another seed), which holds no
+#    reference noise, averaged over the two pairs, and the estimate is the mean of the four
+#    renders' own. The relMSE
+#    against the reference, corrected by x 4096 / (4096 + spp) (the 1/n share of an
+#    unbiased reference's noise), is listed beside it: for stratified renders, whose noise
+#    falls faster than 1/n, that correction removes too much.
 #    `--estimate-only` runs just this part.
 #
 # Usage: scripts/accuracy.sh        (about two minutes on 2 cores)
@@ -29,29 +35,41 @@ OUT=docs/accuracy
 mkdir -p "$OUT"
 
 estimate_table() {
-  echo "study,spp,est_rel_mse,rel_mse,rel_mse_corrected,ratio" >"$OUT/estimate.csv"
-  for spec in "cornell path 64x64" "bump_sphere whitted 32x24" "bump_sphere path 32x24" \
-    "cube_reflect whitted 32x24" "cube_reflect path 32x24" "cube_area whitted 32x24" \
-    "cube_area path 32x24"; do
-    read -r scene integrator size <<<"$spec"
-    "$BIN" converge "scenes/$scene.toml" --integrator "$integrator" --size "$size" \
-      --reference-spp 4096 --spp 64,256,1024 -o "$OUT/estimate-$scene-$integrator.csv" \
-      2>"$OUT/estimate-$scene-$integrator.log"
-    python3 - "$OUT/estimate-$scene-$integrator.csv" "$scene-$integrator" >>"$OUT/estimate.csv" <<'PY'
+  echo "study,spp,est_rel_mse,pair_rel_mse,ratio,rel_mse_corrected,ratio_corrected" >"$OUT/estimate.csv"
+  for spec in "cornell path 64x64 plain" \
+    "bump_sphere whitted 48x36 progressive" "bump_sphere whitted 48x36 plain" \
+    "bump_sphere path 48x36 plain" \
+    "cube_reflect whitted 48x36 progressive" "cube_reflect whitted 48x36 plain" \
+    "cube_reflect path 48x36 plain" \
+    "cube_area whitted 48x36 progressive" "cube_area whitted 48x36 plain" \
+    "cube_area path 48x36 plain"; do
+    read -r scene integrator size mode <<<"$spec"
+    flags=()
+    [ "$mode" = progressive ] && flags=(--progressive)
+    name=$scene-$integrator-$mode
+    "$BIN" converge "scenes/$scene.toml" --integrator "$integrator" --size "$size" "${flags[@]}" \
+      --reference-spp 4096 --spp 64,256,1024 --repeats 4 -o "$OUT/estimate-$name.csv" \
+      2>"$OUT/estimate-$name.log"
+    python3 - "$OUT/estimate-$name.csv" "$name" >>"$OUT/estimate.csv" <<'PY'
 import csv, sys
+rows = {}
 for r in csv.DictReader(open(sys.argv[1])):
-    spp, est, true = int(r["spp"]), float(r["est_rel_mse"]), float(r["rel_mse"])
-    corr = true * 4096 / (4096 + spp)
-    print(f"{sys.argv[2]},{spp},{est:.4e},{true:.4e},{corr:.4e},{est / corr:.3f}")
+    rows.setdefault(int(r["spp"]), []).append(r)
+mean = lambda xs: sum(xs) / len(xs)
+for spp, rs in rows.items():
+    est = mean([float(r["est_rel_mse"]) for r in rs])
+    pair = mean([float(r["pair_rel_mse"]) for r in rs if r["pair_rel_mse"]])
+    corr = mean([float(r["rel_mse"]) for r in rs]) * 4096 / (4096 + spp)
+    print(f"{sys.argv[2]},{spp},{est:.4e},{pair:.4e},{est / pair:.3f},{corr:.4e},{est / corr:.3f}")
 PY
-    rm -f "$OUT/estimate-$scene-$integrator.csv" "$OUT/estimate-$scene-$integrator.log"
+    rm -f "$OUT/estimate-$name.csv" "$OUT/estimate-$name.log"
   done
   python3 - "$OUT/estimate.csv" >"$OUT/estimate.md" <<'PY'
 import csv, sys
-print("| render | spp | estimated relMSE | true relMSE (corrected) | estimate / truth |")
-print("|---|---|---|---|---|")
+print("| render | spp | estimated relMSE | true relMSE (pair) | estimate / truth | against the reference, corrected | estimate / that |")
+print("|---|---|---|---|---|---|---|")
 for r in csv.DictReader(open(sys.argv[1])):
-    print(f"| `{r['study']}` | {r['spp']} | {float(r['est_rel_mse']):.3g} | {float(r['rel_mse_corrected']):.3g} | {r['ratio']} |")
+    print(f"| `{r['study']}` | {r['spp']} | {float(r['est_rel_mse']):.3g} | {float(r['pair_rel_mse']):.3g} | **{r['ratio']}** | {float(r['rel_mse_corrected']):.3g} | {r['ratio_corrected']} |")
 PY
   cat "$OUT/estimate.md"
 }

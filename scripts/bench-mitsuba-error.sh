@@ -108,7 +108,7 @@ SUMMARY=$OUT/summary.txt
 rm -f "$RESULTS" "$CONV" "$WARM" "$SUMMARY"
 : >"$LOG"
 echo "renderer,spp,seed,seconds,rel_mse,rel_mse_cross,rmse" >"$RESULTS"
-echo "spp,seconds,rmse,rel_mse,est_rel_mse,integrator,seed" >"$CONV"
+echo "spp,seconds,rmse,rel_mse,est_rel_mse,integrator,seed,pair_rel_mse" >"$CONV"
 MAX_BUDGET=$(tr ',' '\n' <<<"$BUDGETS" | sort -g | tail -n 1)
 say() { echo "$@" | tee -a "$SUMMARY"; }
 jfield() { "$PY" -c 'import json,sys; print(json.loads(sys.argv[1])[sys.argv[2]])' "$@"; }

@@ -39,7 +39,7 @@ fn converge_writes_a_row_per_render_and_a_plot() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("spp,seconds,rmse,rel_mse,est_rel_mse,integrator,seed")
+        Some("spp,seconds,rmse,rel_mse,est_rel_mse,integrator,seed,pair_rel_mse")
     );
     let rows: Vec<Vec<String>> = lines
         .map(|l| l.split(',').map(str::to_string).collect())

@@ -227,14 +227,28 @@ fn a_time_limit_stops_at_the_first_pass_boundary_after_it() {
 /// used second differences of neighbouring strata, the Whitted ratio was 8–12.
 #[test]
 fn the_estimate_tracks_the_true_error_for_both_integrators() {
+    // The truth is half the relMSE between two renders of different seeds (`pair_rel_mse`),
+    // which holds no reference noise. Progressive Whitted renders (what `--target-error`
+    // runs) estimate by batch means, unbiased for stratified samples: over groups of 8
+    // renders at this size the ratio spreads with a standard deviation of about 0.13 around
+    // 0.96 (40 renders, measured), so [0.55, 1.6] is more than 3 of them away. The path
+    // tracer's independent samples: 2 renders, within [0.7, 1.4] as before.
     let d = common::temp_dir("estimate");
-    for (scene, integrator, size, lo, hi) in [
-        ("scenes/cornell.toml", "path", "32x32", 0.7, 1.4),
-        ("scenes/bump_sphere.toml", "whitted", "32x24", 0.9, 2.5),
+    for (scene, integrator, size, repeats, progressive, lo, hi) in [
+        ("scenes/cornell.toml", "path", "32x32", "2", false, 0.7, 1.4),
+        (
+            "scenes/bump_sphere.toml",
+            "whitted",
+            "32x24",
+            "8",
+            true,
+            0.55,
+            1.6,
+        ),
     ] {
         let csv = d.join(format!("{integrator}.csv"));
-        let st = common::distray_cmd(600)
-            .current_dir(common::cli::ROOT)
+        let mut cmd = common::distray_cmd(600);
+        cmd.current_dir(common::cli::ROOT)
             .args([
                 "converge",
                 scene,
@@ -249,25 +263,30 @@ fn the_estimate_tracks_the_true_error_for_both_integrators() {
                 "--spp",
                 "64",
                 "--repeats",
-                "2",
-                "-o",
-            ])
-            .arg(&csv)
-            .output()
-            .unwrap();
+                repeats,
+            ]);
+        if progressive {
+            cmd.arg("--progressive");
+        }
+        let st = cmd.arg("-o").arg(&csv).output().unwrap();
         assert!(
             st.status.success(),
             "{}",
             String::from_utf8_lossy(&st.stderr)
         );
         let text = std::fs::read_to_string(&csv).unwrap();
-        let (mut est, mut truth) = (0.0, 0.0);
+        let (mut est, mut truth, mut pairs) = (0.0, 0.0, 0.0);
         for row in text.lines().skip(1) {
             let f: Vec<&str> = row.split(',').collect();
-            truth += f[3].parse::<f64>().unwrap() * 2048.0 / (2048.0 + 64.0);
             est += f[4].parse::<f64>().unwrap();
+            if !f[7].is_empty() {
+                truth += f[7].parse::<f64>().unwrap();
+                pairs += 1.0;
+            }
         }
-        let ratio = est / truth;
+        let rows = text.lines().count() as f64 - 1.0;
+        assert_eq!(pairs * 2.0, rows, "a pair error for every second render");
+        let ratio = (est / rows) / (truth / pairs);
         assert!(
             (lo..=hi).contains(&ratio),
             "{scene} {integrator}: estimate / truth = {ratio:.3}, outside [{lo}, {hi}]"

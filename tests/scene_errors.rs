@@ -183,3 +183,56 @@ fn the_cli_reports_errors_without_panicking() {
         );
     }
 }
+
+/// Every cause is printed once, in full: the exact text of a few errors.
+#[test]
+fn the_cli_prints_each_cause_once() {
+    let bin = env!("CARGO_BIN_EXE_distray");
+    let mesh_scene = |file: &str| {
+        format!(
+            "{MAT}[meshes.a]\nfile = \"{file}\"\n[[objects]]\ntype = \"mesh\"\nmesh = \"a\"\nmaterial = \"m\"\n"
+        )
+    };
+    let p = write_scene(
+        "once-empty",
+        &mesh_scene("empty.obj"),
+        &camera([0.0, 0.0, 5.0], [0.0, 0.0, 0.0], 40.0),
+    );
+    let dir = p.parent().unwrap();
+    std::fs::write(dir.join("empty.obj"), "v 0 0 0\nv 1 0 0\n").unwrap();
+    let run = |scene: &std::path::Path| {
+        let out = std::process::Command::new(bin)
+            .current_dir(scene.parent().unwrap())
+            .args(["render", "--quiet", "scene.toml", "-o", "x.png"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1));
+        String::from_utf8_lossy(&out.stderr).trim_end().to_string()
+    };
+    assert_eq!(
+        run(&p),
+        "distray: error: scene.toml:7: empty.obj: the mesh has no faces (a point cloud or \
+         empty file; 2 vertices): nothing to render"
+    );
+    for missing in ["missing.obj", "missing.ply"] {
+        let p = write_scene(
+            &format!("once-{missing}"),
+            &mesh_scene(missing),
+            &camera([0.0, 0.0, 5.0], [0.0, 0.0, 0.0], 40.0),
+        );
+        assert_eq!(
+            run(&p),
+            format!(
+                "distray: error: scene.toml:7: {missing}: No such file or directory (os error 2)"
+            )
+        );
+    }
+    let p = write_scene(
+        "once-texture",
+        "[textures.t]\ntype = \"image\"\nfile = \"none.png\"\n[materials.m]\ntype = \"diffuse\"\nalbedo = \"t\"\n[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n",
+        &camera([0.0, 0.0, 5.0], [0.0, 0.0, 0.0], 40.0),
+    );
+    let err = run(&p);
+    assert_eq!(err.matches("os error 2").count(), 1, "{err}");
+    assert!(err.contains("none.png"), "{err}");
+}

@@ -41,6 +41,10 @@ pub struct ConvergeArgs {
     /// Renders per sample count, with seeds seed, seed + 1, ...
     #[arg(long, default_value_t = 1)]
     pub repeats: u32,
+    /// Render each image in progressive passes (4, 8, 16, ... samples), as `--target-error`
+    /// and `--time-limit` renders are, so that the estimate is the one they stop on.
+    #[arg(long)]
+    pub progressive: bool,
     #[arg(long, value_enum)]
     pub integrator: Option<IntegratorKind>,
     #[arg(long)]
@@ -52,7 +56,8 @@ pub struct ConvergeArgs {
     /// Render threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
-    /// The CSV, one row per render: spp,seconds,rmse,rel_mse,est_rel_mse,integrator,seed.
+    /// The CSV, one row per render: spp,seconds,rmse,rel_mse,est_rel_mse,integrator,seed and,
+    /// for the second of each pair of repeats, pair_rel_mse (half the relMSE between the two).
     #[arg(short, long)]
     pub output: PathBuf,
     /// An SVG plot of relMSE against seconds on log-log axes.
@@ -138,6 +143,7 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
             spps: a.spp.clone(),
             repeats: a.repeats,
             threads,
+            progressive: a.progressive,
         },
         &reference,
         &mut |r| {

@@ -104,8 +104,25 @@ pub fn main() -> ExitCode {
                 eprintln!("distray: stopped: {w}");
                 return ExitCode::from(INTERRUPTED);
             }
-            eprintln!("distray: error: {e:#}");
+            eprintln!("distray: error: {}", error_text(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// An error and its causes, each printed once: a cause whose text the message already holds
+/// (distray's errors name their source in their own text) is not repeated.
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out += ": ";
+        }
+        out += &text;
+    }
+    out
 }

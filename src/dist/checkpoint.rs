@@ -28,8 +28,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 12] = b"DISTRAYCKPT\n";
-/// The checkpoint format's own version.
-pub const FORMAT: u16 = 1;
+/// The checkpoint format's own version. 2: the film's `sum_sq` holds spread estimates
+/// ([`crate::render::film::PixelSum`]), no longer sums of squared samples.
+pub const FORMAT: u16 = 2;
 const HEADER: usize = 12 + 2 + 8 + 4;
 
 /// A render's progress (see the module doc).

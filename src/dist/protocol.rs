@@ -17,8 +17,10 @@ use crate::render::{Rect, Settings};
 use crate::scene::desc::IntegratorKind;
 use std::ops::Range;
 
-/// Bumped whenever an encoding changes.
-pub const VERSION: u16 = 1;
+/// Bumped whenever an encoding or its meaning changes. 2: `Traced::sum_sq` carries each
+/// pixel's spread estimate ([`crate::render::strata::TaskStrata::spread`]), no longer its
+/// sum of squared samples.
+pub const VERSION: u16 = 2;
 
 /// The default limit on one frame, checked before anything is allocated.
 pub const DEFAULT_MAX_FRAME: usize = 64 << 20;

@@ -12,8 +12,10 @@ use super::protocol::{Load, Message, Task, Traced};
 use super::report::{DistReport, TaskRecord, WorkerStats};
 use super::schedule::Scheduler;
 use super::transport::{PeerId, ServerEvent, ServerTransport};
+use crate::integrator::IntegratorKind;
 use crate::render::Film;
 use crate::render::error::{REL_EPSILON, estimated_rel_mse, mean_and_variance};
+use crate::render::film::SpreadMerge;
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -579,6 +581,20 @@ impl<T: ServerTransport> Server<'_, T> {
         })
     }
 
+    /// How this pass's spreads join the film's: a Whitted pass after the first is measured
+    /// against the earlier passes by batch means (its stratified samples' own spread only
+    /// bounds their variance from above); everything else adds.
+    fn spread_merge(&self) -> SpreadMerge {
+        if self.pass == 0 || self.load.settings.integrator != IntegratorKind::Whitted {
+            return SpreadMerge::Add;
+        }
+        let earlier = self.pass_ends[self.pass - 1];
+        SpreadMerge::PassAgainstEarlier {
+            earlier,
+            len: self.pass_ends[self.pass] - earlier,
+        }
+    }
+
     /// Records the pass just finished; true when the render stops there, else starts the
     /// next pass.
     fn end_pass(&mut self) -> bool {
@@ -702,7 +718,8 @@ impl<T: ServerTransport> Server<'_, T> {
     }
 
     fn accept(&mut self, peer: PeerId, t: &Traced) {
-        self.film.add_traced(t.rect, &t.sum, &t.sum_sq);
+        self.film
+            .add_traced(t.rect, &t.sum, &t.sum_sq, self.spread_merge());
         if !self.done.is_empty() {
             let w = self.film.width as usize;
             for y in t.rect.y..t.rect.y + t.rect.h {

@@ -30,6 +30,8 @@
 //!   of first use. `v` lines that no face uses are left out.
 //! - Any index out of range (including a `vt` or `vn` index in a file that has none, index
 //!   0, or a reference to a vertex defined later) is an error naming the line.
+//! - A line ending in a backslash continues on the next (the format's line continuation);
+//!   errors name the line a continued line starts on.
 //! - Inline `#` comments are allowed; invalid UTF-8 is replaced (it can only matter in
 //!   names, which are unused).
 use super::{DataProblem, IndexKind, Location, MeshData, MeshError, MeshParts, shown};
@@ -110,17 +112,36 @@ fn strip_comment(line: &str) -> &str {
     line.split_once('#').map_or(line, |(before, _)| before)
 }
 
-/// The first word of each line, comment removed.
-fn keywords(text: &str) -> impl Iterator<Item = Option<&str>> {
-    text.lines()
-        .map(|line| strip_comment(line).split_ascii_whitespace().next())
+/// The logical lines of `text` with the 1-based number of the physical line each starts on:
+/// a line ending in a backslash continues on the next one (the OBJ format's line
+/// continuation), joined with a space in place of the backslash.
+fn logical_lines(text: &str) -> impl Iterator<Item = (usize, std::borrow::Cow<'_, str>)> {
+    let mut lines = text.lines().enumerate();
+    std::iter::from_fn(move || {
+        let (i, first) = lines.next()?;
+        let Some(head) = first.trim_end().strip_suffix('\\') else {
+            return Some((i + 1, std::borrow::Cow::Borrowed(first)));
+        };
+        let mut joined = head.to_string();
+        for (_, next) in lines.by_ref() {
+            joined.push(' ');
+            match next.trim_end().strip_suffix('\\') {
+                Some(more) => joined.push_str(more),
+                None => {
+                    joined.push_str(next);
+                    break;
+                }
+            }
+        }
+        Some((i + 1, std::borrow::Cow::Owned(joined)))
+    })
 }
 
 /// How many `v`, `vt` and `vn` lines the whole text has (only needed for messages).
 fn count_all(text: &str) -> Counts {
     let mut total = Counts::default();
-    for keyword in keywords(text) {
-        match keyword {
+    for (_, line) in logical_lines(text) {
+        match strip_comment(&line).split_ascii_whitespace().next() {
             Some("v") => total.v += 1,
             Some("vt") => total.vt += 1,
             Some("vn") => total.vn += 1,
@@ -150,9 +171,8 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
     // The current `usemtl`, as an index into `parts.names`.
     let mut current = MeshParts::UNTAGGED;
     let mut first_non_finite = None;
-    for (i, line) in text.lines().enumerate() {
-        let line_no = i + 1;
-        let content = strip_comment(line);
+    for (line_no, line) in logical_lines(text) {
+        let content = strip_comment(&line);
         let mut words = content.split_ascii_whitespace();
         let Some(keyword) = words.next() else {
             continue;
@@ -475,6 +495,19 @@ f -5/-4/-1 -6/-3/-1 -2/-2/-1 -1/-1/-1
             a.uvs.as_ref().unwrap()[a.triangles[0][1] as usize],
             Vec2::new(0.875, 0.5)
         );
+    }
+
+    #[test]
+    fn a_trailing_backslash_continues_the_line() {
+        let m = load_str(
+            "v 0 0 0\nv 1 0 0 \\\n\nv 1 1 0\nf 1 \\\n 2 \\\n3\n# after\nv 0 1 0\nf 1 3 4\n",
+        );
+        // `v 1 0 0 \` joins the blank line after it: still a vertex of three coordinates.
+        let m = m.unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        // Errors name the line a continued line starts on.
+        let e = load_str("v 0 0 0\nv 1 \\\n0 x\nv 0 1 0\nf 1 2 3\n").unwrap_err();
+        assert_eq!(line_of(&e), Some(2), "{e}");
     }
 
     #[test]

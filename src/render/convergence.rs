@@ -1,8 +1,9 @@
 //! Convergence studies: the same frame at growing sample counts, each render's true and
 //! estimated error against its wall time. The integrators and transports know nothing of
 //! it: it only runs plain renders and compares their images.
-use super::error::{ErrorAgainst, error_against};
+use super::error::{ErrorAgainst, error_against, pair_rel_mse};
 use super::settings::Settings;
+use crate::dist::passes::StopRule;
 use crate::dist::{ServeOptions, render_local_workers};
 use crate::image::RgbImage;
 use crate::scene::{Camera, Scene};
@@ -18,32 +19,42 @@ pub struct ConvergenceRow {
     pub est_rel_mse: f64,
     pub integrator: String,
     pub seed: u64,
+    /// For the second render of each pair of repeats: [`pair_rel_mse`] of the two, the true
+    /// noise without the reference's own.
+    pub pair_rel_mse: Option<f64>,
 }
 
 impl ConvergenceRow {
-    pub const CSV_HEADER: &'static str = "spp,seconds,rmse,rel_mse,est_rel_mse,integrator,seed";
+    pub const CSV_HEADER: &'static str =
+        "spp,seconds,rmse,rel_mse,est_rel_mse,integrator,seed,pair_rel_mse";
 
     pub fn csv(&self) -> String {
         format!(
-            "{},{:.6},{:.9e},{:.9e},{:.9e},{},{}",
+            "{},{:.6},{:.9e},{:.9e},{:.9e},{},{},{}",
             self.spp,
             self.seconds,
             self.rmse,
             self.rel_mse,
             self.est_rel_mse,
             self.integrator,
-            self.seed
+            self.seed,
+            self.pair_rel_mse
+                .map(|e| format!("{e:.9e}"))
+                .unwrap_or_default()
         )
     }
 }
 
 /// What a study renders: every sample count of `spps`, `repeats` times each with seeds
-/// `settings.seed`, `settings.seed + 1`, ..., on `threads` threads.
+/// `settings.seed`, `settings.seed + 1`, ..., on `threads` threads, in one pass or in
+/// progressive passes.
 #[derive(Clone, Debug)]
 pub struct Study {
     pub spps: Vec<u32>,
     pub repeats: u32,
     pub threads: usize,
+    /// Each image in progressive passes, run to its last sample.
+    pub progressive: bool,
 }
 
 /// One sample count's averages over its repeats.
@@ -71,14 +82,30 @@ pub fn study(
     let threads = study.threads;
     let mut rows = Vec::with_capacity(study.spps.len() * study.repeats as usize);
     for &spp in &study.spps {
+        let mut previous: Option<RgbImage> = None;
         for r in 0..study.repeats.max(1) {
             let mut s = *settings;
             s.spp = spp;
             s.seed = settings.seed.wrapping_add(r as u64);
-            let (film, report) =
-                render_local_workers(scene, camera, &s, &[threads], &ServeOptions::quiet())
-                    .map_err(|e| e.to_string())?;
-            let ErrorAgainst { rmse, rel_mse } = error_against(&film.image(spp), reference)?;
+            let mut opts = ServeOptions::quiet();
+            if study.progressive {
+                // Passes to the last sample: a time limit that never comes.
+                opts.stop = StopRule {
+                    target_error: None,
+                    time_limit: Some(f64::INFINITY),
+                };
+            }
+            let (film, report) = render_local_workers(scene, camera, &s, &[threads], &opts)
+                .map_err(|e| e.to_string())?;
+            let image = film.image(spp);
+            let ErrorAgainst { rmse, rel_mse } = error_against(&image, reference)?;
+            let pair_rel_mse = match previous.take() {
+                Some(first) => Some(pair_rel_mse(&first, &image, reference)?),
+                None => {
+                    previous = Some(image);
+                    None
+                }
+            };
             let row = ConvergenceRow {
                 spp,
                 seconds: report.seconds,
@@ -87,6 +114,7 @@ pub fn study(
                 est_rel_mse: report.est_rel_mse,
                 integrator: s.integrator.name().to_string(),
                 seed: s.seed,
+                pair_rel_mse,
             };
             each(&row);
             rows.push(row);
@@ -169,6 +197,7 @@ mod tests {
             est_rel_mse: rel_mse,
             integrator: "path".into(),
             seed: 0,
+            pair_rel_mse: None,
         };
         let m = means(&[row(4, 1.0, 0.2), row(4, 3.0, 0.4), row(2, 1.0, 1.0)]);
         assert_eq!(m.len(), 2);

@@ -105,6 +105,45 @@ pub struct ErrorAgainst {
 /// # Errors
 /// The sizes differ, or the reference holds a NaN or infinite value.
 pub fn error_against(image: &RgbImage, reference: &RgbImage) -> Result<ErrorAgainst, String> {
+    check_reference(image, reference)?;
+    let (mut se, mut rel) = (0.0f64, 0.0f64);
+    for (a, r) in image.pixels.iter().zip(&reference.pixels) {
+        for c in 0..3 {
+            let (a, r) = (a[c] as f64, r[c] as f64);
+            se += (a - r) * (a - r);
+            rel += (a - r) * (a - r) / (r * r + REL_EPSILON);
+        }
+    }
+    let n = (3 * image.pixels.len()).max(1) as f64;
+    Ok(ErrorAgainst {
+        rmse: (se / n).sqrt(),
+        rel_mse: rel / n,
+    })
+}
+
+/// The noise part of the relMSE of each of two independent renders `a` and `b` of one frame
+/// at the same sample count: half the mean of (a − b)² / (reference² + ε). E[(a − b)²] is the
+/// sum of their variances, so this measures the true error of a render without assuming how
+/// the reference's own noise falls with its sample count (a stratified reference's falls
+/// faster than 1/n).
+///
+/// # Errors
+/// The sizes differ, or the reference holds a NaN or infinite value.
+pub fn pair_rel_mse(a: &RgbImage, b: &RgbImage, reference: &RgbImage) -> Result<f64, String> {
+    check_reference(a, reference)?;
+    check_reference(b, reference)?;
+    let mut rel = 0.0f64;
+    for ((a, b), r) in a.pixels.iter().zip(&b.pixels).zip(&reference.pixels) {
+        for c in 0..3 {
+            let (d, r) = (a[c] as f64 - b[c] as f64, r[c] as f64);
+            rel += d * d / (r * r + REL_EPSILON);
+        }
+    }
+    Ok(rel / (2 * 3 * a.pixels.len()).max(1) as f64)
+}
+
+/// An image and a reference it can be measured against.
+fn check_reference(image: &RgbImage, reference: &RgbImage) -> Result<(), String> {
     if (image.width, image.height) != (reference.width, reference.height) {
         return Err(format!(
             "the reference is {}x{} but the render is {}x{}",
@@ -121,19 +160,7 @@ pub fn error_against(image: &RgbImage, reference: &RgbImage) -> Result<ErrorAgai
             "the reference has a NaN or infinite value at pixel ({x}, {y})"
         ));
     }
-    let (mut se, mut rel) = (0.0f64, 0.0f64);
-    for (a, r) in image.pixels.iter().zip(&reference.pixels) {
-        for c in 0..3 {
-            let (a, r) = (a[c] as f64, r[c] as f64);
-            se += (a - r) * (a - r);
-            rel += (a - r) * (a - r) / (r * r + REL_EPSILON);
-        }
-    }
-    let n = (3 * image.pixels.len()).max(1) as f64;
-    Ok(ErrorAgainst {
-        rmse: (se / n).sqrt(),
-        rel_mse: rel / n,
-    })
+    Ok(())
 }
 
 #[cfg(test)]
@@ -198,6 +225,25 @@ mod tests {
         let f = film_of(&[&[0.5, 0.5], &[0.0, 1.0]]);
         let want = (0.0 + 0.25 / (0.25 + REL_EPSILON)) / 2.0;
         assert!((estimated_rel_mse(&f, 2) - want).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_pair_error_is_half_the_mean_squared_difference() {
+        let img = |v: f32| RgbImage {
+            width: 2,
+            height: 1,
+            pixels: vec![[v; 3], [1.0; 3]],
+        };
+        let reference = img(0.0);
+        let got = pair_rel_mse(&img(0.3), &img(0.1), &reference).unwrap();
+        let want = 0.5 * (0.2f64 * 0.2 / REL_EPSILON) / 2.0;
+        assert!((got / want - 1.0).abs() < 1e-5, "{got} vs {want}");
+        let small = RgbImage {
+            width: 1,
+            height: 1,
+            pixels: vec![[0.0; 3]],
+        };
+        assert!(pair_rel_mse(&small, &img(0.1), &reference).is_err());
     }
 
     #[test]
