@@ -18,7 +18,7 @@ use crate::scene::desc::IntegratorKind;
 use std::ops::Range;
 
 /// Bumped whenever an encoding or its meaning changes. 2: `Traced::sum_sq` carries each
-/// pixel's spread estimate ([`crate::render::strata::TaskStrata::spread`]), no longer its
+/// pixel's spread estimate ([`crate::render::error::task_spread`]), no longer its
 /// sum of squared samples.
 pub const VERSION: u16 = 2;
 

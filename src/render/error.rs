@@ -20,6 +20,12 @@
 //! tasks and passes the samples came in. Treating stratified samples as independent (the
 //! sample variance over n) counts the spread *between* strata, which stratification removes:
 //! on the Whitted integrator's 6×6 grids that overstated the error by up to 12×.
+//!
+//! Second differences still count a jump between neighbouring strata (an edge, a bump) as
+//! noise, so for one stratified set they are an upper bound. A progressive Whitted render
+//! does better: each pass is an independent stratified set as large as all the earlier ones
+//! together, and the film replaces a pixel's spread by the batch means of the two
+//! ([`super::film::batch_spread`]), which is unbiased whatever the integrand.
 
 use super::film::{Film, PixelSum};
 use crate::image::RgbImage;
