@@ -30,6 +30,7 @@ use std::path::{Path, PathBuf};
 pub mod mtl;
 mod obj;
 mod ply;
+mod polygon;
 mod repair;
 
 pub use repair::MeshRepairs;
@@ -56,7 +57,8 @@ pub struct MeshData {
     /// Texture coordinates, one per vertex, when the file has them for every vertex.
     pub uvs: Option<Vec<Vec2>>,
     /// Triangles as indices into `positions`, counter-clockwise as in the file. Polygons
-    /// are fan-triangulated, so a face of n vertices gives n - 2 triangles in a row.
+    /// are cut into triangles (a fan when convex, ear clipping when not: [`polygon`]), so a
+    /// face of n vertices gives n - 2 triangles in a row.
     pub triangles: Vec<[u32; 3]>,
     /// OBJ materials (`usemtl`), when the file names any.
     pub parts: Option<Box<MeshParts>>,

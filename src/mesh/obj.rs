@@ -1,13 +1,14 @@
 //! Wavefront OBJ, through tobj, behind a line-numbered check of our own.
 //!
 //! tobj (with `triangulate` and `single_index`) does the real work: it resolves relative
-//! (negative) indices, fan-triangulates polygons and turns each distinct `v/vt/vn` triple
+//! (negative) indices and turns each distinct `v/vt/vn` triple
 //! into one vertex. But it reports no line numbers, happily loads NaN positions, turns a
 //! face of one or two vertices into a degenerate triangle, and can overflow on wild
 //! indices. So the text is first scanned here, line by line: every `v`, `vt`, `vn` and `f`
 //! line is checked and the first bad one is reported with its line number. The scan also
 //! writes the cleaned copy that tobj parses, holding only `v x y z`, `vt u v`, `vn x y z`,
-//! `f ...`, `o` and `g` lines.
+//! `f ...`, `o` and `g` lines, with every polygon already cut into triangles
+//! ([`super::polygon`]: a fan when it is convex, ear clipping when it is not).
 //!
 //! Choices, each tested below:
 //! - Vertex colours (`v x y z r g b`) are ignored and never parsed, so a NaN colour, as in
@@ -171,6 +172,10 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
     // The current `usemtl`, as an index into `parts.names`.
     let mut current = MeshParts::UNTAGGED;
     let mut first_non_finite = None;
+    // Every position so far, for triangulating polygons.
+    let mut positions: Vec<Vec3> = Vec::new();
+    let mut corners: Vec<Vec3> = Vec::new();
+    let mut triangles: Vec<[usize; 3]> = Vec::new();
     for (line_no, line) in logical_lines(text) {
         let content = strip_comment(&line);
         let mut words = content.split_ascii_whitespace();
@@ -234,6 +239,7 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
                 } else {
                     push_line(&mut out, ["v", vals[0], vals[1], vals[2]]);
                 }
+                positions.push(p);
                 seen.v += 1;
             }
             "vt" => {
@@ -284,7 +290,19 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
                 if count < 3 {
                     return Err(invalid(DataProblem::TooFewFaceVertices { count }));
                 }
-                push_line(&mut out, std::iter::once("f").chain(words));
+                if count == 3 {
+                    push_line(&mut out, std::iter::once("f").chain(words));
+                } else {
+                    // Checked above: each names a vertex before this line.
+                    corners.clear();
+                    corners.extend(words.clone().map(|w| positions[vertex_of(w, seen.v)]));
+                    triangles.clear();
+                    super::polygon::triangulate(&corners, &mut triangles);
+                    let w: Vec<&str> = words.collect();
+                    for t in &triangles {
+                        push_line(&mut out, ["f", w[t[0]], w[t[1]], w[t[2]]]);
+                    }
+                }
                 faces += 1;
                 if current == MeshParts::UNTAGGED && parts.first_untagged_line.is_none() {
                     parts.first_untagged_line = Some(line_no);
@@ -324,6 +342,21 @@ fn scan(path: &Path, text: &str) -> Result<Scanned, MeshError> {
         parts,
         first_non_finite,
     })
+}
+
+/// The 0-based position index of a checked face vertex word (`v`, `v/vt`, `v//vn`, ...),
+/// negative indices counting back from the `seen` positions.
+fn vertex_of(word: &str, seen: usize) -> usize {
+    let k: i64 = word
+        .split('/')
+        .next()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
+    if k > 0 {
+        k as usize - 1
+    } else {
+        (seen as i64 + k) as usize
+    }
 }
 
 enum FaceVertexError {
@@ -508,6 +541,31 @@ f -5/-4/-1 -6/-3/-1 -2/-2/-1 -1/-1/-1
         // Errors name the line a continued line starts on.
         let e = load_str("v 0 0 0\nv 1 \\\n0 x\nv 0 1 0\nf 1 2 3\n").unwrap_err();
         assert_eq!(line_of(&e), Some(2), "{e}");
+    }
+
+    #[test]
+    fn concave_polygons_are_ear_clipped() {
+        use crate::mesh::polygon::tests::{L_SHAPE, NOTCHED_WALL, check_cover};
+        for shape in [&L_SHAPE[..], &NOTCHED_WALL[..]] {
+            let mut text = String::new();
+            for p in shape {
+                text += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+            }
+            // Relative indices, split over two lines.
+            text += "f";
+            for k in 0..shape.len() {
+                text += &format!(" -{}", shape.len() - k);
+                if k == 2 {
+                    text += " \\\n";
+                }
+            }
+            text += "\n";
+            let m = load_str(&text).unwrap();
+            let tris: Vec<[usize; 3]> = m.triangles.iter().map(|t| t.map(|i| i as usize)).collect();
+            assert_eq!(tris.len(), shape.len() - 2);
+            let vertices: Vec<[f32; 3]> = m.positions.iter().map(|p| p.to_array()).collect();
+            check_cover(shape, &vertices, &tris);
+        }
     }
 
     #[test]

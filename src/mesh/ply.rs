@@ -26,8 +26,9 @@
 //! `texcoord_u, texcoord_v`. A partial set (say `nx` without `nz`) is ignored like any other
 //! property (colours, `confidence`, `intensity`, per-face `texcoord` lists...). Faces come
 //! from the `face` element's `vertex_indices` (or `vertex_index`) list, with any integer
-//! count and index types; polygons are fan-triangulated, faces with fewer than 3 vertices
-//! are an error naming the face. Other elements are skipped; data after the `face` and
+//! count and index types; polygons are cut into triangles by [`super::polygon`] (a fan when
+//! convex, ear clipping when not; a fan if the faces come before the vertices in the file),
+//! faces with fewer than 3 vertices are an error naming the face. Other elements are skipped; data after the `face` and
 //! `vertex` elements is not read at all.
 //!
 //! # Robustness
@@ -98,6 +99,7 @@ pub(super) fn read<R: BufRead>(path: &Path, reader: R, len: u64) -> Result<MeshD
         values: [0.0; SLOTS],
         indices: Vec::new(),
     };
+    let (mut corners, mut polygon) = (Vec::new(), Vec::new());
     for (e, element) in header.elements.iter().enumerate().take(last_needed + 1) {
         let plan = &layout.plans[e];
         if element.props.is_empty() {
@@ -140,9 +142,19 @@ pub(super) fn read<R: BufRead>(path: &Path, reader: R, len: u64) -> Result<MeshD
                     }));
                 }
                 // In range, so each fits in a u32.
-                let first = idx[0] as u32;
-                for pair in idx[1..].windows(2) {
-                    mesh.triangles.push([first, pair[0] as u32, pair[1] as u32]);
+                if idx.len() == 3 || mesh.positions.len() < vertex_count {
+                    // A triangle, or faces stored before the vertices: a fan.
+                    let first = idx[0] as u32;
+                    for pair in idx[1..].windows(2) {
+                        mesh.triangles.push([first, pair[0] as u32, pair[1] as u32]);
+                    }
+                } else {
+                    corners.clear();
+                    corners.extend(idx.iter().map(|&k| mesh.positions[k as usize]));
+                    polygon.clear();
+                    super::polygon::triangulate(&corners, &mut polygon);
+                    mesh.triangles
+                        .extend(polygon.iter().map(|t| t.map(|c| idx[c] as u32)));
                 }
             }
         }
@@ -1006,6 +1018,33 @@ property ushort flags
                 vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [5, 4, 3]]
             );
             assert_eq!(m.positions[3], Vec3::new(3.0, 9.0, 0.0));
+        }
+    }
+
+    #[test]
+    fn concave_polygons_are_ear_clipped() {
+        use crate::mesh::polygon::tests::{L_SHAPE, NOTCHED_WALL, check_cover};
+        for shape in [&L_SHAPE[..], &NOTCHED_WALL[..]] {
+            let header = format!(
+                "element vertex {}\nproperty double x\nproperty double y\nproperty double z\n\
+                 element face 1\nproperty list uchar uint vertex_indices\n",
+                shape.len()
+            );
+            let mut rows: Vec<Vec<V>> = shape
+                .iter()
+                .map(|p| p.iter().map(|&c| V::D(f64::from(c))).collect())
+                .collect();
+            let mut face = vec![V::B(shape.len() as u8)];
+            face.extend((0..shape.len() as u32).map(V::U));
+            rows.push(face);
+            for format in FORMATS {
+                let m = load_bytes(&encode(format, &header, &rows)).unwrap();
+                let tris: Vec<[usize; 3]> =
+                    m.triangles.iter().map(|t| t.map(|i| i as usize)).collect();
+                assert_eq!(tris.len(), shape.len() - 2);
+                let vertices: Vec<[f32; 3]> = m.positions.iter().map(|p| p.to_array()).collect();
+                check_cover(shape, &vertices, &tris);
+            }
         }
     }
 
