@@ -57,7 +57,7 @@ pub struct MeshData {
     /// Texture coordinates, one per vertex, when the file has them for every vertex.
     pub uvs: Option<Vec<Vec2>>,
     /// Triangles as indices into `positions`, counter-clockwise as in the file. Polygons
-    /// are cut into triangles (a fan when convex, ear clipping when not: [`polygon`]), so a
+    /// are cut into triangles (a fan where it stays inside, else ear clipping: [`polygon`]), so a
     /// face of n vertices gives n - 2 triangles in a row.
     pub triangles: Vec<[u32; 3]>,
     /// OBJ materials (`usemtl`), when the file names any.

@@ -8,7 +8,7 @@
 //! line is checked and the first bad one is reported with its line number. The scan also
 //! writes the cleaned copy that tobj parses, holding only `v x y z`, `vt u v`, `vn x y z`,
 //! `f ...`, `o` and `g` lines, with every polygon already cut into triangles
-//! ([`super::polygon`]: a fan when it is convex, ear clipping when it is not).
+//! ([`super::polygon`]: a fan where the fan stays inside, ear clipping where it would not).
 //!
 //! Choices, each tested below:
 //! - Vertex colours (`v x y z r g b`) are ignored and never parsed, so a NaN colour, as in

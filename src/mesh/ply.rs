@@ -26,8 +26,8 @@
 //! `texcoord_u, texcoord_v`. A partial set (say `nx` without `nz`) is ignored like any other
 //! property (colours, `confidence`, `intensity`, per-face `texcoord` lists...). Faces come
 //! from the `face` element's `vertex_indices` (or `vertex_index`) list, with any integer
-//! count and index types; polygons are cut into triangles by [`super::polygon`] (a fan when
-//! convex, ear clipping when not; a fan if the faces come before the vertices in the file),
+//! count and index types; polygons are cut into triangles by [`super::polygon`] (a fan where
+//! it stays inside, ear clipping where it would not; a fan if the faces come before the vertices in the file),
 //! faces with fewer than 3 vertices are an error naming the face. Other elements are skipped; data after the `face` and
 //! `vertex` elements is not read at all.
 //!

@@ -1,12 +1,18 @@
-//! Polygon faces into triangles: a fan for a convex polygon (what every tool does, so those
-//! meshes keep their triangles), ear clipping in the polygon's best-fit plane for the others
-//! (a wall with a notch, an L-shaped face), where a fan would put triangles outside.
+//! Polygon faces into triangles: a fan where the fan stays inside the polygon (every convex
+//! polygon, and every triangle and quad: what every tool does, so those meshes keep their
+//! triangles), ear clipping in the polygon's best-fit plane for polygons of five or more
+//! vertices where it would not (a wall with a notch, an L-shaped face).
 //!
 //! The plane is Newell's: its normal is the sum over edges of the cross products, robust for
 //! polygons that are not quite planar. The polygon is projected onto the axis plane the
 //! normal is closest to, which keeps its orientation. A polygon the clipper cannot handle
-//! (self-intersecting, zero area, NaN vertices) falls back to the fan: nothing is dropped.
+//! (self-intersecting, far from planar, zero area, NaN vertices) falls back to the fan:
+//! nothing is dropped.
 use glam::{DVec2, DVec3, Vec3};
+
+/// A polygon is clipped in its plane only when no vertex lies farther from that plane than
+/// this fraction of the polygon's size.
+const PLANAR: f64 = 1e-3;
 
 /// Appends the triangles of the polygon `points` (in order) to `out`, as indices into
 /// `points`, each in the polygon's winding: `points.len() - 2` of them.
@@ -15,14 +21,21 @@ pub fn triangulate(points: &[Vec3], out: &mut Vec<[usize; 3]>) {
     if n < 3 {
         return;
     }
-    if n == 3 {
-        out.push([0, 1, 2]);
+    if n <= 4 {
+        // Triangles, and quads, keep the fan every tool gives them.
+        fan(n, out);
         return;
     }
     match project(points) {
-        Some(flat) if !is_convex(&flat) => {
+        Some(flat) if !fan_stays_inside(&flat) => {
             if let Some(tris) = ear_clip(&flat) {
-                out.extend(tris);
+                // Each triangle from its lowest corner, as a fan's are: where the clipper
+                // finds the fan's own triangles (a polygon that is far from planar), they come
+                // out the same.
+                out.extend(tris.into_iter().map(|t| {
+                    let k = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
+                    [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+                }));
                 return;
             }
             fan(n, out);
@@ -55,6 +68,15 @@ fn project(points: &[Vec3]) -> Option<Vec<DVec2>> {
     if a.max_element().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
+    // Far from planar (a folded face), "inside" means nothing: the fan.
+    let unit = normal.normalize();
+    let centre = p.iter().sum::<DVec3>() / p.len() as f64;
+    let extent = p.iter().map(|q| q.distance(centre)).fold(0.0, f64::max);
+    if p.iter()
+        .any(|q| (*q - centre).dot(unit).abs() > PLANAR * extent)
+    {
+        return None;
+    }
     // Drop the dominant axis; the two kept, in cyclic order, see the normal's side as +z.
     let (u, v, sign) = if a.x >= a.y && a.x >= a.z {
         (1, 2, normal.x)
@@ -72,10 +94,10 @@ fn cross(a: DVec2, b: DVec2, c: DVec2) -> f64 {
     (b - a).perp_dot(c - a)
 }
 
-/// Every corner turns left (or goes straight): a fan stays inside.
-fn is_convex(p: &[DVec2]) -> bool {
-    let n = p.len();
-    (0..n).all(|i| cross(p[(i + n - 1) % n], p[i], p[(i + 1) % n]) >= 0.0)
+/// Every triangle of the fan from vertex 0 turns left (or is flat): the polygon is
+/// star-shaped around vertex 0 and the fan tiles it. True of every convex polygon.
+fn fan_stays_inside(p: &[DVec2]) -> bool {
+    (1..p.len() - 1).all(|i| cross(p[0], p[i], p[i + 1]) >= 0.0)
 }
 
 /// Ear clipping of a simple counter-clockwise polygon; `None` when no ear is found (the
@@ -254,6 +276,15 @@ pub(super) mod tests {
             [0.0, 1.0, 0.0],
         ];
         assert_eq!(tris(&nan).len(), 2);
+        // A folded pentagon (trimesh's polygonfaces.obj): not planar, so the fan.
+        let folded = [
+            [-1.0, 0.0, 1.0],
+            [1.0, 0.0, 1.0],
+            [1.0, 0.0, -1.0],
+            [-1.0, 0.0, -1.0],
+            [0.0, 1.0, -1.0],
+        ];
+        assert_eq!(tris(&folded), vec![[0, 1, 2], [0, 2, 3], [0, 3, 4]]);
         // A bow tie intersects itself: no ear everywhere, so the fan, still n − 2 triangles.
         let bow = [
             [0.0, 0.0, 0.0],
