@@ -9,7 +9,7 @@
 # Rust, so AddressSanitizer would add little but a 2x slowdown). Installs cargo-fuzz with
 # `cargo install cargo-fuzz --locked` when it is missing. Where cargo-fuzz cannot be installed
 # or cannot build the targets, it says so, replays the committed corpus with
-# `cargo test --release --test fuzz_corpus` instead and exits 0.
+# `cargo test --profile ci --features fuzzing --test it fuzz_corpus::` instead and exits 0.
 #
 # New inputs go to fuzz/target/new-corpus/TARGET (ignored by git), not into the committed
 # corpus; to keep them: `cargo fuzz cmin TARGET` after copying them into fuzz/corpus/TARGET.
@@ -34,7 +34,7 @@ fi
 replay() {
   echo "fuzz.sh: $1; replaying the committed corpus instead" >&2
   cd "$ROOT"
-  cargo test --release --test fuzz_corpus
+  cargo test --profile ci --features fuzzing --test it fuzz_corpus::
   exit 0
 }
 

@@ -42,20 +42,23 @@ ensure_apt
 log "scene assets: scripts/gen_assets.py --check (regenerated, compared with the committed ones)"
 python3 scripts/gen_assets.py --check >/dev/null || python3 scripts/gen_assets.py --check
 
+log "README layout: scripts/gen_layout.py --check (regenerated from the modules' docs)"
+python3 scripts/gen_layout.py --check
+
 log "cargo fmt --check"
 cargo fmt --all -- --check
 
 log "cargo clippy --all-targets -- -D warnings"
 cargo clippy --release --all-targets -- -D warnings
-cargo clippy --release --all-targets --features mpi -- -D warnings
+cargo clippy --release --all-targets --features mpi,fuzzing,test-hooks -- -D warnings
 
-log "cargo test --release --features mpi"
-cargo test --release --features mpi
+log "cargo test --profile ci --features mpi,fuzzing,test-hooks"
+cargo test --profile ci --features mpi,fuzzing,test-hooks
 
-log "cargo test --release (default features: no MPI)"
-cargo test --release --test distributed
+log "cargo test --profile ci (default features: no MPI)"
+cargo test --profile ci --test it distributed::
 
-log "fuzz smoke: scripts/fuzz.sh 20 (every cargo-fuzz target for 20 s; the corpora are also replayed by tests/fuzz_corpus.rs)"
+log "fuzz smoke: scripts/fuzz.sh 20 (every cargo-fuzz target for 20 s; the corpora are also replayed by tests/it/fuzz_corpus.rs)"
 bash scripts/fuzz.sh 20
 
 log "SLURM: scripts/test-slurm.sh (a one-node cluster on localhost)"

@@ -1,5 +1,6 @@
 //! Fuzz targets: one function per `cargo fuzz` target in `fuzz/fuzz_targets/`, also replayed
-//! over the committed corpora by `tests/fuzz_corpus.rs`, so CI runs them without cargo-fuzz.
+//! over the committed corpora by `tests/it/fuzz_corpus.rs`, so CI runs them without cargo-fuzz.
+//! Test code, not the product: compiled only with the cargo feature `fuzzing`.
 //!
 //! Each takes any bytes and must never panic: errors are the expected outcome and are
 //! discarded. A failed `assert!` here is a real bug (a broken round trip or a violated
@@ -15,7 +16,7 @@ use crate::geometry::Mesh;
 use crate::mesh::{MeshData, load_mesh_bytes};
 use crate::scene::Camera;
 use crate::scene::build::load_scene_str;
-use crate::scene::desc::{CameraDesc, SceneDesc};
+use crate::scene::desc::{CameraFile, SceneDesc};
 use crate::scene::parse::parse_str;
 use glam::{Vec2, Vec3A};
 use std::path::Path;
@@ -102,11 +103,11 @@ pub fn camera_toml(data: &[u8]) {
         return;
     };
     let path = Path::new(FAKE_DIR).join("camera.toml");
-    let Ok(parsed) = parse_str::<CameraDesc>(&path, text.to_string()) else {
+    let Ok(parsed) = parse_str::<CameraFile>(&path, text.to_string()) else {
         return;
     };
     for (w, h) in [(64, 48), (1, 1), (1, 4096), (4096, 1)] {
-        if let Ok(cam) = Camera::new(&parsed.desc, w, h) {
+        if let Ok(cam) = Camera::new(&parsed.desc.to_desc(), w, h) {
             let _ = cam.direction(Vec2::new(w as f32 * 0.5, h as f32 * 0.5));
         }
     }
@@ -146,7 +147,6 @@ fn mesh_target(name: &str, data: &[u8]) {
 /// assertions off) and in release builds, not in debug builds, where obvhs's debug-only
 /// validation refuses trees deeper than its own traversal stack (32) that distray's traversal
 /// handles (see fuzz/Cargo.toml).
-#[allow(unexpected_cfgs)]
 const BUILD_BVH: bool = cfg!(any(fuzzing, not(debug_assertions)));
 
 /// The guarantees of a successful load, as the `mesh` module documents them.

@@ -1,13 +1,12 @@
 //! `distray converge`: a convergence study of a scene, error against run time, as CSV and
 //! optionally an SVG plot.
-use super::job::parse_size;
-use crate::dist::launch;
+use super::args::{SettingsArgs, threads_flag};
 use crate::image::read_image;
+use crate::os::launch;
 use crate::render::Settings;
-use crate::render::convergence::{ConvergenceRow, Study, log_log_slope, means, study};
-use crate::render::plot::write_convergence_svg;
-use crate::scene::desc::IntegratorKind;
 use crate::scene::{Camera, load_scene};
+use crate::study::convergence::{ConvergenceRow, Study, log_log_slope, means, study};
+use crate::study::plot::write_convergence_svg;
 use anyhow::{Context, Result, bail};
 use std::path::PathBuf;
 
@@ -45,14 +44,8 @@ pub struct ConvergeArgs {
     /// and `--time-limit` renders are, so that the estimate is the one they stop on.
     #[arg(long)]
     pub progressive: bool,
-    #[arg(long, value_enum)]
-    pub integrator: Option<IntegratorKind>,
-    #[arg(long)]
-    pub max_depth: Option<u32>,
-    #[arg(long, value_parser = parse_size)]
-    pub size: Option<(u32, u32)>,
-    #[arg(long)]
-    pub seed: Option<u64>,
+    #[command(flatten)]
+    pub settings: SettingsArgs,
     /// Render threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -72,22 +65,11 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
     if a.repeats == 0 {
         bail!("--repeats must be at least 1");
     }
-    let threads = super::job::threads_flag(a.threads)?.unwrap_or_else(launch::all_cores);
+    let threads = threads_flag(a.threads)?.unwrap_or_else(launch::all_cores);
     let loaded = load_scene(&a.scene, a.camera.as_deref())?;
     loaded.print_warnings();
     let mut s = Settings::from_scene(&loaded.defaults);
-    if let Some((w, h)) = a.size {
-        (s.width, s.height) = (w, h);
-    }
-    if let Some(v) = a.integrator {
-        s.integrator = v;
-    }
-    if let Some(v) = a.max_depth {
-        s.max_depth = v;
-    }
-    if let Some(v) = a.seed {
-        s.seed = v;
-    }
+    a.settings.apply(&mut s);
     s.validate().map_err(anyhow::Error::msg)?;
     let camera = Camera::new(&loaded.camera, s.width, s.height)
         .map_err(|m| anyhow::anyhow!("{}: {m}", loaded.camera_path.display()))?;
@@ -99,7 +81,7 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
                     a.scene.display()
                 )
             })?;
-            crate::render::analytic::exact_image(&loaded.scene, case, &camera, &s)
+            crate::study::analytic::exact_image(&loaded.scene, case, &camera, &s)
                 .map_err(|m| anyhow::anyhow!("{}: {m}", a.scene.display()))?
         }
         (Some(path), _) => {
@@ -129,7 +111,7 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
                 &[threads],
                 &crate::dist::ServeOptions::quiet(),
             )?;
-            film.image(spp)
+            film.image(spp)?
         }
         (None, None) => bail!("give --reference, --reference-spp or --analytic"),
     };

@@ -1,15 +1,17 @@
 //! What `render` and `serve` share: the scene and render flags, loading and checking the job,
 //! the progress bar, and writing the image and statistics.
+use super::args::SettingsArgs;
+use super::stats::RenderStats;
 use crate::dist::Load;
 use crate::dist::hash::{hash_files_named, wire_path};
 use crate::dist::passes::{PassRecord, StopRule};
 use crate::dist::report::{DistReport, TaskRecord};
 use crate::dist::server::{CheckpointPlan, ServeOptions};
 use crate::image::{RgbImage, read_image, write_image};
-use crate::render::error::error_against;
-use crate::render::{Film, RenderStats, Settings};
-use crate::scene::desc::IntegratorKind;
-use crate::scene::{Camera, LoadedScene, Root, load_scene_in};
+use crate::os::Root;
+use crate::render::{Film, Settings};
+use crate::scene::{Camera, LoadedScene, load_scene_in};
+use crate::study::reference::against_reference;
 use anyhow::{Context, Result, bail};
 use std::path::PathBuf;
 
@@ -26,19 +28,8 @@ pub struct JobArgs {
     /// Samples per pixel [default: the scene's `[render]` value, else 16].
     #[arg(long)]
     pub spp: Option<u32>,
-    /// Image size, WIDTHxHEIGHT [default: the scene's, else 512x512].
-    #[arg(long, value_parser = parse_size)]
-    pub size: Option<(u32, u32)>,
-    /// Seed of every random stream [default: the scene's, else 0].
-    #[arg(long)]
-    pub seed: Option<u64>,
-    /// Integrator [default: the scene's, else path].
-    #[arg(long, value_enum)]
-    pub integrator: Option<IntegratorKind>,
-    /// Maximum path segments: 1 = emitters seen directly, 2 = direct lighting only
-    /// [default: the scene's, else 8].
-    #[arg(long)]
-    pub max_depth: Option<u32>,
+    #[command(flatten)]
+    pub settings: SettingsArgs,
     /// A quick look: a quarter of the width and height and at most 4 samples per pixel
     /// (explicit --size and --spp still win).
     #[arg(long)]
@@ -78,19 +69,6 @@ pub struct JobArgs {
     /// refused saying which differs. The output is byte-identical to an uninterrupted render.
     #[arg(long)]
     pub resume: Option<PathBuf>,
-}
-
-/// Parses `WxH`.
-pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("`{s}`: expected WIDTHxHEIGHT, e.g. 640x480"))?;
-    let p = |v: &str| v.trim().parse::<u32>().map_err(|e| format!("`{s}`: {e}"));
-    let (w, h) = (p(w)?, p(h)?);
-    if w == 0 || h == 0 {
-        return Err(format!("`{s}`: width and height must be positive"));
-    }
-    Ok((w, h))
 }
 
 /// A loaded, checked job.
@@ -137,21 +115,9 @@ impl Job {
             settings.height = (settings.height / 4).max(1);
             settings.spp = settings.spp.min(4);
         }
-        if let Some((w, h)) = args.size {
-            settings.width = w;
-            settings.height = h;
-        }
+        args.settings.apply(&mut settings);
         if let Some(v) = args.spp {
             settings.spp = v;
-        }
-        if let Some(v) = args.seed {
-            settings.seed = v;
-        }
-        if let Some(v) = args.integrator {
-            settings.integrator = v;
-        }
-        if let Some(v) = args.max_depth {
-            settings.max_depth = v;
         }
         settings.validate().map_err(anyhow::Error::msg)?;
         for (flag, v) in [
@@ -307,11 +273,11 @@ impl Job {
         stats.load_seconds = self.load_seconds;
         stats.warnings = self.loaded.warnings.clone();
         stats.bvh_build_seconds = self.loaded.scene.info.bvh_build_seconds;
-        let image = film.image(report.spp);
+        let image = film.image(report.spp)?;
         if let (Some(r), Some(path)) = (&self.reference, &self.args.reference) {
-            stats.reference = Some(
-                error_against(&image, r).map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?,
-            );
+            let error = against_reference(&image, r)
+                .map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?;
+            stats.reference = Some((&error).into());
         }
         write_image(&self.args.output, &image)?;
         if let Some(path) = &self.args.stats {
@@ -377,14 +343,6 @@ impl Watch {
     }
 }
 
-/// A flag of seconds, checked: finite and not negative.
-pub fn seconds_flag(flag: &str, v: f64) -> Result<std::time::Duration> {
-    if !(v.is_finite() && v >= 0.0) {
-        bail!("{flag} must be a number of seconds, not {v}");
-    }
-    Ok(std::time::Duration::from_secs_f64(v))
-}
-
 /// A flag that SIGUSR1 and SIGTERM set (once per process): the server then writes a
 /// checkpoint and stops. Workers register it too, so that a signal meant for the job (SLURM
 /// sends one before the time limit) does not kill them before the server has written.
@@ -402,12 +360,4 @@ pub fn interrupt_flag() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
         flag
     })
     .clone()
-}
-
-/// `--threads`, checked.
-pub fn threads_flag(threads: Option<usize>) -> Result<Option<usize>> {
-    match threads {
-        Some(0) => bail!("--threads must be at least 1"),
-        t => Ok(t),
-    }
 }

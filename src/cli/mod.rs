@@ -1,5 +1,6 @@
 //! The command-line front end. `main` parses flags with clap and reports errors on stderr with
 //! a non-zero exit; no input makes it panic.
+mod args;
 mod bench_rays;
 mod converge;
 mod diff;
@@ -8,6 +9,7 @@ mod job;
 mod mpi_run;
 mod render;
 mod serve;
+pub mod stats;
 mod work;
 
 use clap::{Parser, Subcommand};

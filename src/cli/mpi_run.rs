@@ -7,7 +7,7 @@ pub fn run(_: &JobArgs, _: Option<usize>) -> Result<()> {
     anyhow::bail!(
         "started by an MPI launcher with {} ranks, but this distray was built without MPI; \
          rebuild with `cargo build --release --features mpi` (or run it without mpirun to render locally)",
-        crate::dist::launch::launched_ranks().unwrap_or(0)
+        crate::os::launch::launched_ranks().unwrap_or(0)
     )
 }
 
@@ -16,25 +16,32 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
     use super::job::Job;
     use crate::dist::mpi::Mpi;
     use crate::dist::transport::ServerTransport;
-    use crate::dist::{FromDisk, Message, WorkerError, launch, run_worker, serve};
+    use crate::dist::{FromDisk, Message, WorkerError, run_worker, serve};
+    use crate::os::launch;
 
     let mpi = Mpi::init().map_err(anyhow::Error::msg)?;
     if mpi.rank() == 0 {
         let mut server = mpi.server();
         let prepared = Job::prepare(args).and_then(|job| Ok((job.load_message()?, job)));
+        // Workers wait for messages until told to quit: release them before reporting an error.
+        let release = |server: &mut crate::dist::mpi::MpiServer<'_>| {
+            for r in 1..mpi.size() as u32 {
+                let _ = server.send(r, &Message::Quit);
+            }
+        };
         let (load, job) = match prepared {
             Ok(x) => x,
             Err(e) => {
-                // Release the workers before reporting.
-                for r in 1..mpi.size() as u32 {
-                    let _ = server.send(r, &Message::Quit);
-                }
+                release(&mut server);
                 return Err(e);
             }
         };
         let watch = job.watch();
         let result = serve(&mut server, &load, &watch.options(1));
         watch.bar.finish_and_clear();
+        if result.is_err() {
+            release(&mut server);
+        }
         let (film, report) = result?;
         drop(server);
         job.finish(&film, &report)

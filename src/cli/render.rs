@@ -1,6 +1,7 @@
 //! `distray render`: in-process, or as an MPI job when started by mpirun or srun.
-use super::job::{Job, JobArgs, threads_flag};
-use crate::dist::launch;
+use super::args::threads_flag;
+use super::job::{Job, JobArgs};
+use crate::os::launch;
 use anyhow::Result;
 
 #[derive(clap::Args, Debug)]

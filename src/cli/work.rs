@@ -1,12 +1,9 @@
 //! `distray work`: a TCP worker.
-use super::job::{seconds_flag, threads_flag};
-use crate::dist::protocol::DEFAULT_MAX_FRAME;
-use crate::dist::tcp::{TcpConfig, TcpLink};
-use crate::dist::token::Token;
-use crate::dist::{FromDisk, launch, run_worker};
-use crate::scene::Root;
+use super::args::{TcpArgs, seconds_flag, threads_flag};
+use crate::dist::tcp::TcpLink;
+use crate::dist::{FromDisk, run_worker};
+use crate::os::launch;
 use anyhow::{Result, anyhow};
-use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct WorkArgs {
@@ -19,21 +16,8 @@ pub struct WorkArgs {
     /// Keep trying to connect for this many seconds (for a server that is still starting).
     #[arg(long, default_value_t = 0.0)]
     pub retry: f64,
-    /// The shared secret, as the server's (at least 16 bytes) [default: $DISTRAY_TOKEN, if
-    /// set].
-    #[arg(long)]
-    pub token_file: Option<PathBuf>,
-    /// Read only files inside this folder: the server's paths are taken relative to it, and
-    /// absolute paths, `..` and symlinks leading out are refused [default: the working
-    /// directory].
-    #[arg(long)]
-    pub root: Option<PathBuf>,
-    /// Seconds the server has to complete the handshake.
-    #[arg(long, default_value_t = 30.0)]
-    pub peer_timeout: f64,
-    /// Largest frame accepted from the server, in bytes.
-    #[arg(long, default_value_t = DEFAULT_MAX_FRAME)]
-    pub max_frame: usize,
+    #[command(flatten)]
+    pub tcp: TcpArgs,
 }
 
 pub fn run(a: WorkArgs) -> Result<()> {
@@ -41,16 +25,7 @@ pub fn run(a: WorkArgs) -> Result<()> {
     let _ = super::job::interrupt_flag();
     let threads = threads_flag(a.threads)?.unwrap_or_else(launch::all_cores);
     let retry = seconds_flag("--retry", a.retry)?;
-    let peer_timeout = seconds_flag("--peer-timeout", a.peer_timeout)?;
-    if peer_timeout.is_zero() {
-        anyhow::bail!("--peer-timeout must be positive");
-    }
-    let root = Root::from_flag(a.root.as_deref()).map_err(anyhow::Error::msg)?;
-    let config = TcpConfig {
-        max_frame: a.max_frame,
-        token: Token::from_args(a.token_file.as_deref()).map_err(anyhow::Error::msg)?,
-        peer_timeout,
-    };
+    let (config, root) = a.tcp.resolve()?;
     let (tx, rx) = std::sync::mpsc::channel();
     let mut link =
         TcpLink::connect(&a.connect, tx.clone(), &config, retry).map_err(anyhow::Error::msg)?;

@@ -17,15 +17,18 @@
 //!
 //! The file: `DISTRAYCKPT\n` (12 bytes), a u16 format version, the body's length (u64) and
 //! its CRC-32 (u32; a checksum against damage, not an adversary, and fast on 400 MB), then
-//! the body. It is written to `FILE.tmp`, fsynced, and renamed over `FILE`
-//! (then the directory is fsynced), so a crash while writing leaves the previous checkpoint
-//! whole. Reading checks every length and the checksum before it trusts a byte.
+//! the body. It is written with [`crate::os::write_atomically`] (a temporary file beside
+//! `FILE`, fsynced, renamed over it, the directory fsynced), so a crash while writing leaves
+//! the previous checkpoint whole. Reading checks every length and the checksum before it trusts a byte.
 use super::protocol::{self, Load, Message};
 use super::wire::{Reader, Writer};
+use crate::os::alloc::{self, OutOfMemory};
 use crate::render::Film;
 use crate::render::film::PixelSum;
-use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 const MAGIC: &[u8; 12] = b"DISTRAYCKPT\n";
 /// The checkpoint format's own version. 2: the film's `sum_sq` holds spread estimates
@@ -65,12 +68,186 @@ pub enum CheckpointError {
     Damaged { path: PathBuf, why: String },
     #[error("{}: the checkpoint is for a different render: {why}", path.display())]
     Mismatch { path: PathBuf, why: String },
+    /// A copy of the film, or the file's bytes, did not fit in memory.
+    #[error("{}: cannot checkpoint: {source}", path.display())]
+    OutOfMemory { path: PathBuf, source: OutOfMemory },
+}
+
+/// Checkpointing of a render: where, how often, and what it resumes from.
+pub struct CheckpointPlan<'a> {
+    pub path: PathBuf,
+    /// How often; `None` only on a signal.
+    pub every: Option<Duration>,
+    /// The render's `Load` with every file's hash (a local render's own `Load` has none).
+    pub load: &'a Load,
+    /// Set by a signal handler: write a checkpoint now and stop.
+    pub interrupt: &'a AtomicBool,
+    /// A checkpoint to go on from, already checked against this render.
+    pub resume: Option<Checkpoint>,
+    /// Called with each checkpoint's write time in seconds and its size in bytes.
+    pub on_write: &'a dyn Fn(f64, u64),
+}
+
+/// How often the server loop wakes, at most, when it has checkpoints to write on a signal
+/// and nothing else happens: the signal handler only sets a flag.
+const SIGNAL_CHECK: Duration = Duration::from_secs(1);
+
+/// Drives a render's checkpoints for the server loop: when the next is due, the background
+/// writer, and the stop on a signal. Every write is handed a snapshot function, called only
+/// once any earlier write is done, so at most one copy of the film waits to be written.
+pub struct Checkpointer<'a> {
+    plan: &'a CheckpointPlan<'a>,
+    /// When the next periodic checkpoint is due (from the first ready worker on).
+    next: Option<Instant>,
+    /// Stopping on a signal: no new tasks, waiting for those in flight.
+    draining: bool,
+    /// A periodic checkpoint being written in the background.
+    writing: Option<JoinHandle<Result<Wrote, CheckpointError>>>,
+}
+
+/// A checkpoint on disk: its size and how long its copy, encoding and write took.
+struct Wrote {
+    bytes: u64,
+    seconds: f64,
+}
+
+/// A checkpoint written at once, that the render may stop on: where it is, and the share of
+/// the render's samples it holds.
+#[derive(Debug)]
+pub struct Written {
+    pub path: PathBuf,
+    pub share_done: f64,
+}
+
+impl<'a> Checkpointer<'a> {
+    pub fn new(plan: &'a CheckpointPlan<'a>) -> Self {
+        Checkpointer {
+            plan,
+            next: None,
+            draining: false,
+            writing: None,
+        }
+    }
+
+    pub fn plan(&self) -> &'a CheckpointPlan<'a> {
+        self.plan
+    }
+
+    /// Stopping on a signal: hand out nothing more, and stop once the tasks in flight are
+    /// back (with [`Checkpointer::write_now`]).
+    pub fn draining(&self) -> bool {
+        self.draining
+    }
+
+    /// When the server loop must look again at the latest: the next due checkpoint, or the
+    /// next look at the signal flag.
+    pub fn wake_at(&self, now: Instant) -> Instant {
+        let signal = now + SIGNAL_CHECK;
+        self.next.map_or(signal, |due| due.min(signal))
+    }
+
+    /// Writes a checkpoint when one is due, or when a signal asked for one; `first_ready` is
+    /// when the render started, if it has. On a signal it writes at once (should the rest
+    /// never come) and starts draining, so that no worker is left sending a result nobody
+    /// receives (an MPI send would block forever). Called after every event: results arrive
+    /// several times a second while rendering.
+    pub fn after_event(
+        &mut self,
+        first_ready: Option<Instant>,
+        snapshot: impl FnOnce() -> Result<Checkpoint, CheckpointError>,
+    ) -> Result<(), CheckpointError> {
+        if self.draining {
+            return Ok(());
+        }
+        if self.plan.interrupt.load(Ordering::Relaxed) {
+            eprintln!(
+                "distray: signal: writing a checkpoint, then stopping once the tasks in flight are back"
+            );
+            // Said at once: under MPI the signal may mean that a rank died, and the
+            // launcher kills this process too before the drain ends.
+            let w = self.write_now(snapshot)?;
+            eprintln!(
+                "distray: the checkpoint {} holds {:.0}% of the render; if the job ends here, resume it with --resume {}",
+                w.path.display(),
+                100.0 * w.share_done,
+                w.path.display()
+            );
+            self.draining = true;
+            return Ok(());
+        }
+        let (Some(first), Some(every)) = (first_ready, self.plan.every) else {
+            return Ok(());
+        };
+        let due = *self.next.get_or_insert(first + every);
+        if Instant::now() >= due {
+            self.write_in_background(snapshot)?;
+            self.next = Some(Instant::now() + every);
+        }
+        Ok(())
+    }
+
+    /// A periodic checkpoint: the snapshot is taken here, and encoded, written and fsynced on
+    /// a thread of its own, so the server stalls only for the copy (a 3840×2160 film is
+    /// 400 MB). The previous one is waited for first, so writes never overlap and land in
+    /// order.
+    fn write_in_background(
+        &mut self,
+        snapshot: impl FnOnce() -> Result<Checkpoint, CheckpointError>,
+    ) -> Result<(), CheckpointError> {
+        self.finish()?;
+        let started = Instant::now();
+        let ck = snapshot()?;
+        let path = self.plan.path.clone();
+        self.writing = Some(std::thread::spawn(move || {
+            let bytes = ck.write(&path)?;
+            Ok(Wrote {
+                bytes,
+                seconds: started.elapsed().as_secs_f64(),
+            })
+        }));
+        Ok(())
+    }
+
+    /// Writes a checkpoint now, after any background one.
+    pub fn write_now(
+        &mut self,
+        snapshot: impl FnOnce() -> Result<Checkpoint, CheckpointError>,
+    ) -> Result<Written, CheckpointError> {
+        self.finish()?;
+        let started = Instant::now();
+        let ck = snapshot()?;
+        let bytes = ck.write(&self.plan.path)?;
+        (self.plan.on_write)(started.elapsed().as_secs_f64(), bytes);
+        Ok(Written {
+            path: self.plan.path.clone(),
+            share_done: ck.share_done(),
+        })
+    }
+
+    /// Waits for the background checkpoint, if one is being written, and reports it.
+    pub fn finish(&mut self) -> Result<(), CheckpointError> {
+        if let Some(thread) = self.writing.take() {
+            let w = thread
+                .join()
+                .expect("the checkpoint writer does not panic")?;
+            (self.plan.on_write)(w.seconds, w.bytes);
+        }
+        Ok(())
+    }
 }
 
 impl Checkpoint {
     /// The file's bytes.
-    pub fn encode(&self) -> Vec<u8> {
-        let mut w = Writer::default();
+    pub fn encode(&self) -> Result<Vec<u8>, OutOfMemory> {
+        let film_bytes = self.film.pixels.len() * 48;
+        let mut w = Writer {
+            bytes: alloc::try_with_capacity(film_bytes + self.done.len() / 8 + 4096, || {
+                format!(
+                    "the checkpoint of a {}×{} film",
+                    self.film.width, self.film.height
+                )
+            })?,
+        };
         let load = Message::Load(Box::new(self.load.clone())).encode();
         w.u64(load.len() as u64);
         w.raw(&load);
@@ -86,7 +263,6 @@ impl Checkpoint {
             bits[i / 8] |= 1 << (i % 8);
         }
         w.raw(&bits);
-        w.bytes.reserve(self.film.pixels.len() * 48);
         for p in &self.film.pixels {
             for v in p.sum.iter().chain(&p.sum_sq) {
                 w.f64(*v);
@@ -97,13 +273,18 @@ impl Checkpoint {
         w.u64(self.tasks);
         w.f64(self.seconds);
         let body = w.bytes;
-        let mut out = Vec::with_capacity(HEADER + body.len());
+        let mut out = alloc::try_with_capacity(HEADER + body.len(), || {
+            format!(
+                "the checkpoint of a {}×{} film",
+                self.film.width, self.film.height
+            )
+        })?;
         out.extend_from_slice(MAGIC);
         out.extend_from_slice(&FORMAT.to_le_bytes());
         out.extend_from_slice(&(body.len() as u64).to_le_bytes());
         out.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
         out.extend_from_slice(&body);
-        out
+        Ok(out)
     }
 
     /// Parses a checkpoint file's bytes; `path` is for messages.
@@ -176,20 +357,26 @@ impl Checkpoint {
         }
         let pixels = width as usize * height as usize;
         let bits = r.take(pixels.div_ceil(8), "done pixels").map_err(bad)?;
-        let done = (0..pixels)
-            .map(|i| bits[i / 8] & (1 << (i % 8)) != 0)
-            .collect();
+        let oom = |source| CheckpointError::OutOfMemory {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut done = alloc::try_with_capacity(pixels, || format!("{pixels} pixels' done flags"))
+            .map_err(oom)?;
+        done.extend((0..pixels).map(|i| bits[i / 8] & (1 << (i % 8)) != 0));
         let film_bytes = r.take(pixels * 48, "film").map_err(bad)?;
         let f = |i: usize| f64::from_le_bytes(film_bytes[i * 8..i * 8 + 8].try_into().expect("8"));
+        let mut film_pixels =
+            alloc::try_with_capacity(pixels, || format!("the film of {width}×{height} pixels"))
+                .map_err(oom)?;
+        film_pixels.extend((0..pixels).map(|p| PixelSum {
+            sum: [f(6 * p), f(6 * p + 1), f(6 * p + 2)],
+            sum_sq: [f(6 * p + 3), f(6 * p + 4), f(6 * p + 5)],
+        }));
         let film = Film {
             width,
             height,
-            pixels: (0..pixels)
-                .map(|p| PixelSum {
-                    sum: [f(6 * p), f(6 * p + 1), f(6 * p + 2)],
-                    sum_sq: [f(6 * p + 3), f(6 * p + 4), f(6 * p + 5)],
-                })
-                .collect(),
+            pixels: film_pixels,
         };
         let ck = Checkpoint {
             load,
@@ -206,6 +393,21 @@ impl Checkpoint {
         Ok(ck)
     }
 
+    /// The share of the render's samples it holds: the passes before this one, and this
+    /// pass's share of its pixels.
+    pub fn share_done(&self) -> f64 {
+        let pass = self.pass as usize;
+        let n = self.done.iter().filter(|d| **d).count();
+        let total = *self.pass_ends.last().expect("a pass") as f64;
+        let before = if pass == 0 {
+            0
+        } else {
+            self.pass_ends[pass - 1]
+        } as f64;
+        let pass_len = self.pass_ends[pass] as f64 - before;
+        (before + pass_len * n as f64 / self.done.len().max(1) as f64) / total
+    }
+
     /// Reads and checks `path`.
     pub fn read(path: &Path) -> Result<Checkpoint, CheckpointError> {
         let bytes = std::fs::read(path).map_err(|source| CheckpointError::Read {
@@ -217,8 +419,13 @@ impl Checkpoint {
 
     /// Writes atomically (see the module doc); returns the file's size.
     pub fn write(&self, path: &Path) -> Result<u64, CheckpointError> {
-        let bytes = self.encode();
-        write_atomically(path, &bytes).map_err(|source| CheckpointError::Write {
+        let bytes = self
+            .encode()
+            .map_err(|source| CheckpointError::OutOfMemory {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        crate::os::write_atomically(path, &bytes).map_err(|source| CheckpointError::Write {
             path: path.to_path_buf(),
             source,
         })?;
@@ -290,27 +497,6 @@ impl Checkpoint {
     }
 }
 
-/// `FILE.tmp`, fsynced, renamed over `FILE`, and the directory fsynced.
-fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, path)?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -327,7 +513,7 @@ mod tests {
             max_depth: 8,
             seed: 7,
         };
-        let mut film = Film::new(5, 3);
+        let mut film = Film::new(5, 3).unwrap();
         for (i, p) in film.pixels.iter_mut().enumerate() {
             p.sum = [i as f64, 0.5, 1e-30];
             p.sum_sq = [i as f64 * 2.0, 0.25, 1e300];
@@ -356,14 +542,14 @@ mod tests {
     #[test]
     fn round_trips_exactly() {
         let c = sample();
-        let bytes = c.encode();
+        let bytes = c.encode().unwrap();
         assert_eq!(Checkpoint::decode(Path::new("c"), &bytes).unwrap(), c);
     }
 
     /// Truncated at every byte, and any byte flipped: refused with a message, never a panic.
     #[test]
     fn truncation_and_corruption_are_refused() {
-        let bytes = sample().encode();
+        let bytes = sample().encode().unwrap();
         for n in 0..bytes.len() {
             let e = Checkpoint::decode(Path::new("c.ckpt"), &bytes[..n]).unwrap_err();
             assert!(matches!(e, CheckpointError::Damaged { .. }), "{n}: {e}");
@@ -383,7 +569,7 @@ mod tests {
     /// refused as such.
     #[test]
     fn another_protocol_version_is_refused() {
-        let mut bytes = sample().encode();
+        let mut bytes = sample().encode().unwrap();
         // The body starts with the Load's length (u64), then the Load: its u16 version first.
         let at = HEADER + 8;
         assert_eq!(
@@ -441,7 +627,8 @@ mod tests {
         c.pass = 2;
         c.write(&path).unwrap();
         assert_eq!(Checkpoint::read(&path).unwrap().pass, 2);
-        assert!(!dir.join("out.ckpt.tmp").exists());
+        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(names.len(), 1, "no temporary file is left");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -56,17 +56,6 @@ pub fn short_hex(d: &[u8; 32]) -> String {
     d[..8].iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// One digest over every file's path and hash: the scene's identity in checkpoints.
-pub fn combined(files: &[FileHash]) -> [u8; 32] {
-    let mut h = Sha256::new();
-    for f in files {
-        h.update((f.path.len() as u64).to_le_bytes());
-        h.update(f.path.as_bytes());
-        h.update(f.sha256);
-    }
-    h.finalize().into()
-}
-
 /// Checks this machine's copies against the server's hashes; the error names the first file
 /// that is missing or differs.
 pub fn verify(files: &[FileHash]) -> Result<(), String> {

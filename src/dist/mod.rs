@@ -4,7 +4,10 @@
 //! - [`transport`] is the pair of traits the loops are written against; [`local`] (in-process
 //!   channels), [`tcp`] and `mpi` (feature `mpi`) implement them.
 //! - [`server`] is the one server loop: guided scheduling ([`schedule`]), checking results and
-//!   filling the film. [`worker`] is the one worker loop.
+//!   filling the film. Around it: `start` (a fresh or resumed beginning), `peer` (what the
+//!   server knows of each worker), `validate` (the checks of every result), `timeout` (stalled
+//!   workers) and [`checkpoint`] (the file and the `Checkpointer` that writes it).
+//! - [`worker`] is the one worker loop.
 //!
 //! Every render, `distray render` included, goes through these loops, so local, TCP and MPI
 //! renders take one code path and give one image, bit for bit.
@@ -12,21 +15,23 @@ pub mod checkpoint;
 pub mod frame;
 pub mod handshake;
 pub mod hash;
-pub mod host;
 mod hub;
-pub mod launch;
 pub mod local;
 #[cfg(feature = "mpi")]
 pub mod mpi;
 pub mod passes;
+mod peer;
 pub mod protocol;
 pub mod report;
 mod run;
 pub mod schedule;
 pub mod server;
+mod start;
 pub mod tcp;
+mod timeout;
 pub mod token;
 pub mod transport;
+mod validate;
 pub mod wire;
 pub mod worker;
 

@@ -14,11 +14,11 @@
 //! probe at rank 0, to measure the difference.
 //!
 //! Every call here goes through rsmpi's safe API; this module contains no `unsafe`.
-use super::host;
 use super::protocol::{Kind, Message};
 use super::transport::{
     PeerId, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
 };
+use crate::os::host;
 use mpi::Threading;
 use mpi::environment::Universe;
 use mpi::point_to_point::{MatchedReceiveVec, Status};

@@ -12,13 +12,14 @@
 //! rectangle is 16 bytes whatever its size, keeps the rays of one task coherent, and maps
 //! straight onto the film. Guided scheduling varies the rectangles' size, which spans would
 //! buy only for irregular pixel sets that distray never needs.
+pub use super::wire::DecodeError;
 use super::wire::{Reader, Writer};
 use crate::render::{Rect, Settings};
 use crate::scene::desc::IntegratorKind;
 use std::ops::Range;
 
 /// Bumped whenever an encoding or its meaning changes. 2: `Traced::sum_sq` carries each
-/// pixel's spread estimate ([`crate::render::error::task_spread`]), no longer its
+/// pixel's spread estimate ([`crate::render::film::task_spread`]), no longer its
 /// sum of squared samples.
 pub const VERSION: u16 = 2;
 
@@ -64,9 +65,8 @@ pub struct TaskStats {
 /// Worker → server: the sums of a finished task.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Traced {
-    pub task: u64,
-    pub rect: Rect,
-    pub samples: Range<u32>,
+    /// The task it answers, as it was given (on the wire, the same fields as `Trace`).
+    pub task: Task,
     /// Per pixel, row-major in `rect`: the sum of the samples' RGB.
     pub sum: Vec<[f32; 3]>,
     /// Per pixel: the sum of the samples' squared RGB, for error estimates.
@@ -94,29 +94,6 @@ pub enum Message {
     Failed {
         reason: String,
     },
-}
-
-/// Why a payload is not a message.
-#[derive(Debug, thiserror::Error, PartialEq, Eq)]
-pub enum DecodeError {
-    #[error("empty frame")]
-    Empty,
-    #[error("protocol version {got}, but this build speaks version {want}")]
-    Version { got: u16, want: u16 },
-    #[error("unknown message kind {0}")]
-    UnknownKind(u8),
-    #[error("truncated frame: {what} needs {need} bytes, {have} left")]
-    Truncated {
-        what: &'static str,
-        need: usize,
-        have: usize,
-    },
-    #[error("{0} bytes after the end of the message")]
-    Trailing(usize),
-    #[error("invalid field: {0}")]
-    Invalid(String),
-    #[error("frame of {len} bytes exceeds the limit of {limit}")]
-    TooLarge { len: usize, limit: usize },
 }
 
 /// The message kinds; their numbers are the wire's kind byte and the MPI tags.
@@ -159,21 +136,22 @@ impl Message {
 
     /// The payload's size in bytes, without encoding it.
     pub fn encoded_len(&self) -> usize {
-        3 + match self {
-            Message::Load(l) => {
-                4 + l.scene.len()
-                    + 4
-                    + l.camera.len()
-                    + SETTINGS_LEN
-                    + 4
-                    + l.files.iter().map(|f| 4 + f.path.len() + 32).sum::<usize>()
+        HEADER_LEN
+            + match self {
+                Message::Load(l) => {
+                    4 + l.scene.len()
+                        + 4
+                        + l.camera.len()
+                        + SETTINGS_LEN
+                        + 4
+                        + l.files.iter().map(|f| 4 + f.path.len() + 32).sum::<usize>()
+                }
+                Message::Trace(_) => TASK_LEN,
+                Message::Quit => 0,
+                Message::Loaded(l) => 4 + 4 + l.host.len(),
+                Message::Traced(t) => t.body_len(),
+                Message::Failed { reason } => 4 + reason.len(),
             }
-            Message::Trace(_) => TASK_LEN,
-            Message::Quit => 0,
-            Message::Loaded(l) => 4 + 4 + l.host.len(),
-            Message::Traced(t) => TASK_LEN + 24 + t.sum.len() * 24,
-            Message::Failed { reason } => 4 + reason.len(),
-        }
     }
 
     /// The binary payload.
@@ -203,14 +181,14 @@ impl Message {
                     w.raw(&f.sha256);
                 }
             }
-            Message::Trace(t) => write_task(&mut w, t.id, t.rect, &t.samples),
+            Message::Trace(t) => write_task(&mut w, t),
             Message::Quit => {}
             Message::Loaded(l) => {
                 w.u32(l.threads);
                 w.str(&l.host);
             }
             Message::Traced(t) => {
-                write_task(&mut w, t.task, t.rect, &t.samples);
+                write_task(&mut w, &t.task);
                 w.u64(t.stats.rays);
                 w.f64(t.stats.busy_seconds);
                 w.u64(t.stats.nan_samples);
@@ -265,10 +243,7 @@ impl Message {
                     files,
                 }))
             }
-            Kind::Trace => {
-                let (id, rect, samples) = read_task(&mut r)?;
-                Message::Trace(Task { id, rect, samples })
-            }
+            Kind::Trace => Message::Trace(read_task(&mut r)?),
             Kind::Quit => Message::Quit,
             Kind::Loaded => {
                 let threads = r.u32("threads")?;
@@ -281,7 +256,7 @@ impl Message {
                 })
             }
             Kind::Traced => {
-                let (task, rect, samples) = read_task(&mut r)?;
+                let task = read_task(&mut r)?;
                 let stats = TaskStats {
                     rays: r.u64("rays")?,
                     busy_seconds: r.f64("busy seconds")?,
@@ -293,6 +268,7 @@ impl Message {
                         stats.busy_seconds
                     )));
                 }
+                let rect = task.rect;
                 let n = rect.pixel_count();
                 if n.saturating_mul(24) != r.remaining() as u64 {
                     return Err(DecodeError::Invalid(format!(
@@ -307,8 +283,6 @@ impl Message {
                 let sum_sq = r.f32s(n as usize, "pixel sums of squares")?;
                 Message::Traced(Box::new(Traced {
                     task,
-                    rect,
-                    samples,
                     sum,
                     sum_sq,
                     stats,
@@ -323,6 +297,20 @@ impl Message {
     }
 }
 
+impl Traced {
+    /// Its payload's size in bytes as a `Traced` message, without encoding it.
+    pub fn encoded_len(&self) -> usize {
+        HEADER_LEN + self.body_len()
+    }
+
+    /// The bytes after the header: the task, the stats, one sum and one spread per pixel.
+    fn body_len(&self) -> usize {
+        TASK_LEN + 24 + self.sum.len() * 24
+    }
+}
+
+/// Every payload starts with the version (u16) and the kind (u8).
+const HEADER_LEN: usize = 2 + 1;
 const SETTINGS_LEN: usize = 4 + 4 + 4 + 1 + 4 + 8;
 const TASK_LEN: usize = 8 + 16 + 8;
 
@@ -361,17 +349,17 @@ fn read_settings(r: &mut Reader) -> Result<Settings, DecodeError> {
     Ok(s)
 }
 
-fn write_task(w: &mut Writer, id: u64, rect: Rect, samples: &Range<u32>) {
-    w.u64(id);
-    w.u32(rect.x);
-    w.u32(rect.y);
-    w.u32(rect.w);
-    w.u32(rect.h);
-    w.u32(samples.start);
-    w.u32(samples.end);
+fn write_task(w: &mut Writer, t: &Task) {
+    w.u64(t.id);
+    w.u32(t.rect.x);
+    w.u32(t.rect.y);
+    w.u32(t.rect.w);
+    w.u32(t.rect.h);
+    w.u32(t.samples.start);
+    w.u32(t.samples.end);
 }
 
-fn read_task(r: &mut Reader) -> Result<(u64, Rect, Range<u32>), DecodeError> {
+fn read_task(r: &mut Reader) -> Result<Task, DecodeError> {
     let id = r.u64("task id")?;
     let rect = Rect {
         x: r.u32("x")?,
@@ -389,7 +377,7 @@ fn read_task(r: &mut Reader) -> Result<(u64, Rect, Range<u32>), DecodeError> {
     if rect.x.checked_add(rect.w).is_none() || rect.y.checked_add(rect.h).is_none() {
         return Err(DecodeError::Invalid("rectangle overflows u32".into()));
     }
-    Ok((id, rect, samples))
+    Ok(Task { id, rect, samples })
 }
 
 #[cfg(test)]
@@ -415,9 +403,11 @@ mod tests {
             h: 2,
         };
         Message::Traced(Box::new(Traced {
-            task: 77,
-            rect,
-            samples: 4..9,
+            task: Task {
+                id: 77,
+                rect,
+                samples: 4..9,
+            },
             sum: (0..6).map(|i| [i as f32, 0.5, -0.0]).collect(),
             sum_sq: (0..6).map(|i| [1e-30, i as f32 * 3.0, f32::MAX]).collect(),
             stats: TaskStats {
@@ -472,6 +462,9 @@ mod tests {
         for m in all() {
             let bytes = m.encode();
             assert_eq!(bytes.len(), m.encoded_len(), "{m:?}");
+            if let Message::Traced(t) = &m {
+                assert_eq!(bytes.len(), t.encoded_len());
+            }
             assert_eq!(&bytes[..2], &VERSION.to_le_bytes());
             assert_eq!(bytes[2], m.kind() as u8);
             let back = Message::decode(&bytes).unwrap();
@@ -525,14 +518,16 @@ mod tests {
         w.u8(Kind::Traced as u8);
         write_task(
             &mut w,
-            1,
-            Rect {
-                x: 0,
-                y: 0,
-                w: u32::MAX,
-                h: u32::MAX,
+            &Task {
+                id: 1,
+                rect: Rect {
+                    x: 0,
+                    y: 0,
+                    w: u32::MAX,
+                    h: u32::MAX,
+                },
+                samples: 0..1,
             },
-            &(0..1),
         );
         w.u64(0);
         w.f64(0.0);

@@ -3,22 +3,23 @@ use super::local::{LocalServer, LocalWorker};
 use super::protocol::Load;
 use super::report::DistReport;
 use super::server::{ServeError, ServeOptions, serve};
-use super::worker::{Preloaded, run_worker};
-use crate::render::{Film, RenderStats, Settings};
+use super::transport::WorkerEvent;
+use super::worker::{Preloaded, WorkerError, run_worker};
+use crate::render::{Film, Settings};
 use crate::scene::{Camera, Scene};
 
-/// Renders with one in-process worker of `threads` render threads: `distray render`'s path.
+/// Renders with one in-process worker of `threads` render threads, reporting progress in
+/// samples.
 pub fn render_local(
     scene: &Scene,
     camera: &Camera,
     settings: &Settings,
     threads: usize,
     progress: &dyn Fn(u64),
-) -> Result<(Film, RenderStats), ServeError> {
+) -> Result<(Film, DistReport), ServeError> {
     let samples = |n: u64, _: f64| progress(n);
     let opts = ServeOptions::plain(&samples);
-    let (film, report) = render_local_workers(scene, camera, settings, &[threads], &opts)?;
-    Ok((film, RenderStats::new(settings, &report)))
+    render_local_workers(scene, camera, settings, &[threads], &opts)
 }
 
 /// Renders with one in-process worker per entry of `threads`, each with that many threads,
@@ -40,6 +41,9 @@ pub fn render_local_workers(
         files: Vec::new(),
     };
     let source = Preloaded { scene, camera };
+    // Each worker waits for messages until told to stop: kept to release them if the server
+    // stops before its first event (the film did not fit in memory), when it knows of none.
+    let inboxes: Vec<_> = workers.iter().map(|(w, _)| w.inbox_tx.clone()).collect();
     std::thread::scope(|s| {
         for (w, t) in workers {
             let source = &source;
@@ -49,11 +53,19 @@ pub fn render_local_workers(
                     inbox_tx,
                     inbox,
                 } = w;
-                if let Err(e) = run_worker(&mut link, &inbox_tx, &inbox, source, t) {
-                    eprintln!("distray: local worker: {e}");
+                match run_worker(&mut link, &inbox_tx, &inbox, source, t) {
+                    // The server stopped early and says why itself.
+                    Ok(()) | Err(WorkerError::ServerGone(_)) => {}
+                    Err(e) => eprintln!("distray: local worker: {e}"),
                 }
             });
         }
-        serve(&mut server, &load, opts)
+        let result = serve(&mut server, &load, opts);
+        if result.is_err() {
+            for inbox in &inboxes {
+                let _ = inbox.send(WorkerEvent::ServerGone("the server has stopped".into()));
+            }
+        }
+        result
     })
 }

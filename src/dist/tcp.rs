@@ -13,13 +13,13 @@
 //! server loop. A frame's length is checked against the limit before anything is allocated.
 use super::frame::{FrameError, read_frame, read_message, write_frame, write_message};
 use super::handshake::{MAX_HANDSHAKE_FRAME, ServerHandshake, WorkerHandshake};
-use super::host;
 use super::hub::{Hub, HubEvent, PeerSender};
 use super::protocol::{DEFAULT_MAX_FRAME, Message};
 use super::token::Token;
 use super::transport::{
     PeerId, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
 };
+use crate::os::host;
 use std::io::{self, BufRead, BufReader, Read};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
 use std::sync::Arc;

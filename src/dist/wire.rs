@@ -1,8 +1,31 @@
 //! Little-endian field writer and bounds-checked reader for the protocol's binary encoding.
 //!
 //! The reader never allocates more than the bytes it holds: every length is checked against
-//! what remains before a buffer is reserved, so a hostile length costs nothing.
-use super::protocol::DecodeError;
+//! what remains before a buffer is reserved, so a hostile length costs nothing. Its errors,
+//! [`DecodeError`], are the protocol's (re-exported there).
+
+/// Why a payload is not a message.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum DecodeError {
+    #[error("empty frame")]
+    Empty,
+    #[error("protocol version {got}, but this build speaks version {want}")]
+    Version { got: u16, want: u16 },
+    #[error("unknown message kind {0}")]
+    UnknownKind(u8),
+    #[error("truncated frame: {what} needs {need} bytes, {have} left")]
+    Truncated {
+        what: &'static str,
+        need: usize,
+        have: usize,
+    },
+    #[error("{0} bytes after the end of the message")]
+    Trailing(usize),
+    #[error("invalid field: {0}")]
+    Invalid(String),
+    #[error("frame of {len} bytes exceeds the limit of {limit}")]
+    TooLarge { len: usize, limit: usize },
+}
 
 /// Appends little-endian fields to a byte buffer.
 #[derive(Default)]

@@ -4,12 +4,12 @@
 //! their results to the main thread's inbox. The main thread blocks on that inbox (or, for
 //! MPI, on the transport's wait), so it costs nothing while the render threads work.
 use super::hash;
-use super::host;
 use super::protocol::{FileHash, Load, Loaded, Message, Task, TaskStats, Traced};
 use super::transport::{TransportError, WorkerEvent, WorkerLink};
 use crate::integrator::Scratch;
+use crate::os::{Root, host};
 use crate::render::{Settings, render_tile};
-use crate::scene::{Camera, Root, Scene, load_scene_in};
+use crate::scene::{Camera, Scene, load_scene_in};
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -220,9 +220,7 @@ pub fn trace(
             .collect::<Vec<_>>()
     };
     Traced {
-        task: task.id,
-        rect: task.rect,
-        samples: task.samples,
+        task,
         sum: f32s(|p| p.sum),
         sum_sq: f32s(|p| p.sum_sq),
         stats: TaskStats {
@@ -272,9 +270,13 @@ fn render_thread(
     }
 }
 
-/// A fault for tests: `DISTRAY_TEST_PANIC_TASK=N` makes the render thread that takes task N
-/// panic, to check that a panicking rank ends the whole job instead of hanging it.
+/// A fault for tests, with the cargo feature `test-hooks` only: `DISTRAY_TEST_PANIC_TASK=N`
+/// makes the render thread that takes task N panic, to check that a panicking rank ends the
+/// whole job instead of hanging it.
 fn fault_panic_task() -> Option<u64> {
+    if !cfg!(feature = "test-hooks") {
+        return None;
+    }
     std::env::var("DISTRAY_TEST_PANIC_TASK")
         .ok()
         .and_then(|v| v.parse().ok())

@@ -2,7 +2,7 @@
 //! triangles, as in Embree's `Triangle4` leaves. Each lane performs exactly the operations of
 //! the scalar [`WatertightRay::intersect_k`] in its order, so a packet finds the same hits,
 //! bit for bit, as testing its triangles one by one, on every instruction set.
-use super::triangle::{TriHit, WatertightRay};
+use super::triangle::{TriHit, WatertightRay, edge_f64, mixed_signs};
 use glam::{BVec4A, Vec3A, Vec4};
 
 /// Triangles per packet (a CWBVH leaf holds at most three).
@@ -40,12 +40,6 @@ impl TriPacket {
     }
 }
 
-/// The edge function `a·b − c·d` in f64, rounded once, for edges that are exactly zero in f32.
-#[inline]
-fn edge_f64(a: f32, b: f32, c: f32, d: f32) -> f32 {
-    (a as f64 * b as f64 - c as f64 * d as f64) as f32
-}
-
 /// Recomputes in f64 the edge functions of lanes `redo` (which have an edge exactly zero in
 /// f32), and returns `live` without the lanes whose recomputed edges have mixed signs. Out of
 /// line, so that the common path keeps its registers.
@@ -61,7 +55,7 @@ fn redo_edges(mut redo: u32, mut live: u32, x: [Vec4; 3], y: [Vec4; 3], e: [&mut
         e[0][l] = a0;
         e[1][l] = a1;
         e[2][l] = a2;
-        if (a0 < 0.0 || a1 < 0.0 || a2 < 0.0) && (a0 > 0.0 || a1 > 0.0 || a2 > 0.0) {
+        if mixed_signs(a0, a1, a2) {
             live &= !(1 << l);
         }
     }

@@ -34,6 +34,18 @@ fn permute<const KZ: usize>(v: Vec3A) -> Vec3A {
     }
 }
 
+/// Whether the three edge functions have mixed signs: the ray passes outside the triangle.
+#[inline(always)]
+pub(super) fn mixed_signs(e0: f32, e1: f32, e2: f32) -> bool {
+    (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0)
+}
+
+/// The edge function `a·b − c·d` in f64, rounded once, for edges that are exactly zero in f32.
+#[inline(always)]
+pub(super) fn edge_f64(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    (a as f64 * b as f64 - c as f64 * d as f64) as f32
+}
+
 impl WatertightRay {
     pub fn new(o: Vec3A, d: Vec3A) -> Self {
         let a = d.abs();
@@ -83,16 +95,14 @@ impl WatertightRay {
         let mut e0 = p1x * p2y - p1y * p2x;
         let mut e1 = p2x * p0y - p2y * p0x;
         let mut e2 = p0x * p1y - p0y * p1x;
-        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+        if mixed_signs(e0, e1, e2) {
             return None;
         }
         if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
-            let f =
-                |a: f32, b: f32, c: f32, d: f32| (a as f64 * b as f64 - c as f64 * d as f64) as f32;
-            e0 = f(p1x, p2y, p1y, p2x);
-            e1 = f(p2x, p0y, p2y, p0x);
-            e2 = f(p0x, p1y, p0y, p1x);
-            if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+            e0 = edge_f64(p1x, p2y, p1y, p2x);
+            e1 = edge_f64(p2x, p0y, p2y, p0x);
+            e2 = edge_f64(p0x, p1y, p0y, p1x);
+            if mixed_signs(e0, e1, e2) {
                 return None;
             }
         }

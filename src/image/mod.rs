@@ -8,7 +8,8 @@
 //! - **PNG** (`.png`) is the preview format: 8-bit sRGB, each channel clamped to
 //!   `[0, 1]`, encoded with the exact sRGB curve and rounded to nearest.
 //! - PNG and JPEG (`.jpg`, `.jpeg`) files can also be read, and are converted from
-//!   sRGB to linear with [`srgb_decode`].
+//!   sRGB to linear with [`srgb_decode`] (exactly rounded, from a table). Image textures
+//!   are decoded by the same code, in either [`ColorSpace`].
 //!
 //! Every writer is deterministic (the same image gives the same bytes on every run and
 //! every machine) and atomic: the bytes go to a temporary file in the destination folder,
@@ -20,15 +21,16 @@
 //! Inside this module the `image` crate is shadowed by the module itself, so it is always
 //! spelled `::image`.
 
+mod decode;
 pub mod diff;
 mod exr;
 mod png;
 
-use std::fs::{self, File, OpenOptions};
-use std::io::Write;
+use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
+pub use decode::ColorSpace;
+pub(crate) use decode::{ReadError, read_file};
 pub use diff::{DiffReport, diff_files, diff_images};
 
 /// A linear RGB image, row-major from the top-left pixel.
@@ -302,8 +304,8 @@ pub fn read_image(path: &Path) -> Result<RgbImage, ImageError> {
 fn decode(path: &Path, format: Format, bytes: &[u8]) -> Result<RgbImage, ImageError> {
     match format {
         Format::Exr => exr::decode(path, bytes),
-        Format::Png => png::decode(path, bytes, ::image::ImageFormat::Png, "PNG"),
-        Format::Jpeg => png::decode(path, bytes, ::image::ImageFormat::Jpeg, "JPEG"),
+        Format::Png => decode::decode(path, bytes, ::image::ImageFormat::Png, "PNG"),
+        Format::Jpeg => decode::decode(path, bytes, ::image::ImageFormat::Jpeg, "JPEG"),
     }
 }
 
@@ -354,88 +356,19 @@ fn srgb_decode_f64(e: f64) -> f64 {
     }
 }
 
-/// Counter that keeps temporary names unique between threads of one process.
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// Writes `bytes` to `path` via a temporary file in the same folder and a rename.
-///
-/// The temporary file, `.<file name>.<pid>.<counter>.tmp` beside `path`, is created
-/// exclusively (never clobbering anything), flushed to disk, and removed again if any step
-/// fails (only a crash mid-write can leave one behind). Errors name `path`.
+/// [`crate::os::write_atomically`], its error naming `path`.
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), ImageError> {
-    let io_err = |source| ImageError::Io {
+    crate::os::write_atomically(path, bytes).map_err(|source| ImageError::Io {
         path: path.to_path_buf(),
         operation: "write",
         source,
-    };
-    let file_name = path.file_name().ok_or_else(|| {
-        io_err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "the path has no file name",
-        ))
-    })?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-
-    // Create the temporary file; retry on the (unlikely) collision with a leftover.
-    let (tmp_path, mut file) = {
-        let mut attempt = 0;
-        loop {
-            let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-            let mut name = std::ffi::OsString::from(".");
-            name.push(file_name);
-            name.push(format!(".{}.{}.tmp", std::process::id(), n));
-            let candidate = dir.join(name);
-            match OpenOptions::new()
-                .write(true)
-                .create_new(true)
-                .open(&candidate)
-            {
-                Ok(f) => break (candidate, f),
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempt < 16 => {
-                    attempt += 1;
-                }
-                Err(e) => return Err(io_err(e)),
-            }
-        }
-    };
-
-    let result = write_and_sync(&mut file, bytes).and_then(|()| {
-        drop(file);
-        fs::rename(&tmp_path, path)
-    });
-    if let Err(e) = result {
-        // Best effort: the temporary file must not outlive a failed write.
-        let _ = fs::remove_file(&tmp_path);
-        return Err(io_err(e));
-    }
-    Ok(())
-}
-
-fn write_and_sync(file: &mut File, bytes: &[u8]) -> std::io::Result<()> {
-    file.write_all(bytes)?;
-    file.sync_all()
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A fresh, empty directory under the system temp dir, unique to this test run.
-    pub(crate) fn temp_dir(tag: &str) -> PathBuf {
-        static N: AtomicU64 = AtomicU64::new(0);
-        let dir = std::env::temp_dir().join(format!(
-            "distray-image-unit-{}-{}-{}",
-            tag,
-            std::process::id(),
-            N.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        dir
-    }
+    use crate::os::temp_dir;
 
     #[test]
     fn srgb_round_trip_within_1e_6() {
@@ -464,6 +397,10 @@ mod tests {
         // Linear segment.
         assert!((srgb_encode(0.001) - 0.01292).abs() < 1e-9);
         assert!((srgb_decode(0.04) - 0.04 / 12.92).abs() < 1e-9);
+        assert!((srgb_decode_f64(10.0 / 255.0) - 10.0 / 255.0 / 12.92).abs() < 1e-12);
+        // The two pieces meet.
+        let (below, above) = (srgb_decode_f64(0.04045), srgb_decode_f64(0.040_450_001));
+        assert!((below - above).abs() < 1e-6);
         // Power segment: 1.055 * 0.5^(1/2.4) - 0.055 = 0.735356...
         assert!((srgb_encode(0.5) - 0.735_356_6).abs() < 1e-6);
         // sRGB 0.5 is about 21.4% linear.
@@ -514,37 +451,10 @@ mod tests {
     }
 
     #[test]
-    fn atomic_write_replaces_and_leaves_no_temp_files() {
-        let dir = temp_dir("atomic");
-        let path = dir.join("f.bin");
-        write_atomically(&path, b"first").unwrap();
-        write_atomically(&path, b"second").unwrap();
-        assert_eq!(fs::read(&path).unwrap(), b"second");
-        let names: Vec<_> = fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(names, vec![std::ffi::OsString::from("f.bin")]);
-        fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn failed_rename_cleans_up_the_temp_file() {
-        // The destination is a non-empty directory: the rename fails after the temporary
-        // file was written, and the temporary file must be gone afterwards.
-        let dir = temp_dir("rename-fail");
-        let target = dir.join("taken.png");
-        fs::create_dir(&target).unwrap();
-        fs::write(target.join("keep"), b"x").unwrap();
-        let err = write_atomically(&target, b"data").unwrap_err();
+    fn a_failed_write_names_the_file() {
+        let path = Path::new("/nonexistent-distray-folder/taken.png");
+        let err = write_image(path, &RgbImage::new(1, 1)).unwrap_err();
         assert!(err.to_string().contains("taken.png"), "{err}");
-        let mut names: Vec<_> = fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        names.sort();
-        assert_eq!(names, vec![std::ffi::OsString::from("taken.png")]);
-        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! PNG encoding, and PNG/JPEG decoding.
+//! PNG encoding (decoding is in `decode.rs`).
 //!
 //! Written files are 8-bit RGB. Each linear channel value `v` becomes the byte
 //! `round(255 * srgb_encode(clamp(v, 0, 1)))` with the exact piecewise sRGB curve
@@ -13,7 +13,7 @@ use std::path::Path;
 use ::image::ImageEncoder;
 use ::image::codecs::png::{CompressionType, FilterType, PngEncoder};
 
-use super::{ImageError, RgbImage, srgb_decode};
+use super::{ImageError, RgbImage};
 
 /// `THRESHOLDS[k]` is the smallest `f32` whose sRGB encoding is at least `(k + 0.5) / 255`,
 /// i.e. the smallest linear value that rounds to byte `k + 1` or above. Computed in `f64`
@@ -117,47 +117,6 @@ pub(crate) fn encode(path: &Path, img: &RgbImage) -> Result<Vec<u8>, ImageError>
     Ok(out)
 }
 
-/// Decodes PNG or JPEG bytes to linear RGB; `path` and `name` only label errors.
-pub(crate) fn decode(
-    path: &Path,
-    bytes: &[u8],
-    format: ::image::ImageFormat,
-    name: &'static str,
-) -> Result<RgbImage, ImageError> {
-    let decoded = ::image::load_from_memory_with_format(bytes, format).map_err(|source| {
-        ImageError::Codec {
-            path: path.to_path_buf(),
-            format: name,
-            operation: "decoding",
-            source,
-        }
-    })?;
-    let (width, height) = (decoded.width(), decoded.height());
-    let pixels = if decoded.color().bytes_per_pixel() / decoded.color().channel_count() == 1 {
-        // 8-bit data: a 256-entry table of exactly rounded decodes.
-        let table: Vec<f32> = (0..=255u8)
-            .map(|v| srgb_decode(f32::from(v) / 255.0))
-            .collect();
-        decoded
-            .into_rgb8()
-            .pixels()
-            .map(|p| p.0.map(|v| table[v as usize]))
-            .collect()
-    } else {
-        // 16-bit (or float) data keeps its precision.
-        decoded
-            .into_rgb32f()
-            .pixels()
-            .map(|p| p.0.map(srgb_decode))
-            .collect()
-    };
-    Ok(RgbImage {
-        width,
-        height,
-        pixels,
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -254,7 +213,7 @@ mod tests {
     #[test]
     fn every_byte_decodes_and_re_encodes_to_itself() {
         for b in 0..=255u8 {
-            let linear = srgb_decode(f32::from(b) / 255.0);
+            let linear = super::super::srgb_decode(f32::from(b) / 255.0);
             assert_eq!(linear_to_srgb8(linear), b);
         }
     }
@@ -271,7 +230,13 @@ mod tests {
             assert_eq!(q.0, p.map(linear_to_srgb8));
         }
         // Decoding gives back the linear values to within the 8-bit quantization.
-        let back = decode(Path::new("m.png"), &bytes, ::image::ImageFormat::Png, "PNG").unwrap();
+        let back = super::super::decode::decode(
+            Path::new("m.png"),
+            &bytes,
+            ::image::ImageFormat::Png,
+            "PNG",
+        )
+        .unwrap();
         for (p, q) in img.pixels.iter().zip(&back.pixels) {
             for c in 0..3 {
                 assert_eq!(linear_to_srgb8(q[c]), linear_to_srgb8(p[c]));
@@ -279,68 +244,5 @@ mod tests {
         }
         // Deterministic.
         assert_eq!(encode(Path::new("n.png"), &img).unwrap(), bytes);
-    }
-
-    #[test]
-    fn decodes_16_bit_png_with_full_precision() {
-        let data: Vec<u16> = vec![0, 32768, 65535, 1, 2, 3];
-        let buf =
-            ::image::ImageBuffer::<::image::Rgb<u16>, _>::from_raw(2, 1, data.clone()).unwrap();
-        let mut bytes = Vec::new();
-        ::image::DynamicImage::ImageRgb16(buf)
-            .write_to(
-                &mut std::io::Cursor::new(&mut bytes),
-                ::image::ImageFormat::Png,
-            )
-            .unwrap();
-        let img = decode(
-            Path::new("16.png"),
-            &bytes,
-            ::image::ImageFormat::Png,
-            "PNG",
-        )
-        .unwrap();
-        let flat: Vec<f32> = img.pixels.iter().flatten().copied().collect();
-        for (got, &raw) in flat.iter().zip(&data) {
-            let want = srgb_decode(f32::from(raw) / 65535.0);
-            assert!((got - want).abs() <= 1e-7, "{got} vs {want}");
-        }
-    }
-
-    #[test]
-    fn decodes_grey_and_alpha() {
-        // Grey+alpha 8-bit: grey is copied to R, G, B; alpha is dropped.
-        let buf =
-            ::image::ImageBuffer::<::image::LumaA<u8>, _>::from_raw(2, 1, vec![255, 0, 128, 255])
-                .unwrap();
-        let mut bytes = Vec::new();
-        ::image::DynamicImage::ImageLumaA8(buf)
-            .write_to(
-                &mut std::io::Cursor::new(&mut bytes),
-                ::image::ImageFormat::Png,
-            )
-            .unwrap();
-        let img = decode(
-            Path::new("ga.png"),
-            &bytes,
-            ::image::ImageFormat::Png,
-            "PNG",
-        )
-        .unwrap();
-        let half = srgb_decode(128.0 / 255.0);
-        assert_eq!(img.pixels, vec![[1.0; 3], [half; 3]]);
-    }
-
-    #[test]
-    fn garbage_png_names_the_path() {
-        let err = decode(
-            Path::new("bad.png"),
-            b"nope",
-            ::image::ImageFormat::Png,
-            "PNG",
-        )
-        .unwrap_err();
-        let msg = err.to_string();
-        assert!(msg.contains("bad.png") && msg.contains("PNG"), "{msg}");
     }
 }

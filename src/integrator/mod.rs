@@ -23,13 +23,15 @@ pub struct Scratch {
     pub stack: Vec<whitted::Branch>,
 }
 
-/// A configured integrator.
+/// A configured integrator. The benchmark's `IntegratorKind::Constant` traces no ray and is
+/// not one: the tile kernel fills its tiles itself.
 #[derive(Clone, Copy, Debug)]
-pub struct Integrator {
-    pub kind: IntegratorKind,
-    /// Maximum path segments, counted as Mitsuba 3 does: 1 = emitters seen directly,
-    /// 2 = direct lighting only.
-    pub max_depth: u32,
+pub enum Integrator {
+    /// Whitted-style ray tracing, `max_depth` path segments at most (counted as Mitsuba 3
+    /// does: 1 = emitters seen directly, 2 = direct lighting only).
+    Whitted { max_depth: u32 },
+    /// Unidirectional path tracing, `max_depth` path segments at most (counted as above).
+    Path { max_depth: u32 },
 }
 
 impl Integrator {
@@ -43,12 +45,11 @@ impl Integrator {
         scratch: &mut Scratch,
         counters: &mut Counters,
     ) -> Rgb {
-        match self.kind {
-            IntegratorKind::Whitted => {
-                whitted::radiance(scene, ray, self.max_depth, rng, scratch, counters)
+        match *self {
+            Integrator::Whitted { max_depth } => {
+                whitted::radiance(scene, ray, max_depth, rng, scratch, counters)
             }
-            IntegratorKind::Path => path::radiance(scene, ray, self.max_depth, rng, counters),
-            IntegratorKind::Constant => Rgb::ONE,
+            Integrator::Path { max_depth } => path::radiance(scene, ray, max_depth, rng, counters),
         }
     }
 }

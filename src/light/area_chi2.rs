@@ -7,8 +7,8 @@
 //! (its back faces) are the lost mass the test accounts for.
 use super::area::{AreaLight, EmitterShape};
 use super::distribution::Distribution1D;
-use crate::material::test_util::{Binning, Pcg32, chi2_quantile, chi2_test, sidak};
 use crate::math::Rgb;
+use crate::math::chi2::{Binning, Pcg32, chi2_quantile, chi2_test, sidak};
 use crate::math::frame::Frame;
 use glam::{Vec2, Vec3};
 

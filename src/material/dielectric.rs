@@ -148,7 +148,7 @@ impl Dielectric {
 mod tests {
     use super::*;
     use crate::material::Material;
-    use crate::material::test_util::Pcg32;
+    use crate::math::chi2::Pcg32;
     use glam::Vec2;
 
     fn glass() -> Material {

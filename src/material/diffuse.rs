@@ -72,8 +72,8 @@ impl Diffuse {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::test_util::{Binning, Pcg32, chi2_test, integrate_cells, sidak};
     use crate::material::{Material, same_side};
+    use crate::math::chi2::{Binning, Pcg32, chi2_test, integrate_cells, sidak};
     use std::f64::consts::PI;
 
     fn mat() -> Material {

@@ -160,10 +160,8 @@ impl Metal {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::test_util::{
-        Binning, Pcg32, chi2_quantile, chi2_test, integrate_cells, sidak,
-    };
     use crate::material::{Material, same_side};
+    use crate::math::chi2::{Binning, Pcg32, chi2_quantile, chi2_test, integrate_cells, sidak};
     use crate::math::frame::Frame;
 
     const ROUGHNESS: [f32; 3] = [0.05, 0.3, 1.0];

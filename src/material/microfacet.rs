@@ -130,7 +130,7 @@ impl Ggx {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::test_util::{Pcg32, integrate_hemisphere};
+    use crate::math::chi2::{Pcg32, integrate_hemisphere};
 
     const ALPHAS: [f32; 5] = [0.01, 0.05, 0.3, 0.7, 1.0];
 

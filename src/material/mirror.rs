@@ -51,7 +51,7 @@ impl Mirror {
 mod tests {
     use super::*;
     use crate::material::Material;
-    use crate::material::test_util::Pcg32;
+    use crate::math::chi2::Pcg32;
     use glam::Vec2;
 
     #[test]

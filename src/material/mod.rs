@@ -38,8 +38,6 @@ pub mod fresnel;
 pub mod metal;
 pub mod microfacet;
 pub mod mirror;
-#[cfg(test)]
-pub(crate) mod test_util;
 
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
@@ -239,7 +237,7 @@ impl Material {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::test_util::Pcg32;
+    use crate::math::chi2::Pcg32;
 
     fn zoo() -> Vec<Material> {
         let c = Rgb::new(0.9, 0.6, 0.3);

@@ -1,4 +1,7 @@
-//! Domain-neutral maths: colours, frames, sampling warps, random numbers and ray offsets.
+//! Domain-neutral maths: colours, frames, sampling warps, random numbers and ray offsets, and
+//! (for tests) chi-square sampling tests.
+#[cfg(test)]
+pub(crate) mod chi2;
 pub mod frame;
 pub mod offset;
 pub mod rng;

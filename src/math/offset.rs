@@ -10,7 +10,7 @@
 //! the sphere's radius, the plane's projection), accurate to a few ulps, so 32 ulps keep an
 //! eightfold margin. 256 ulps pushed a refracted ray right through a glass slab 1e-5 thick
 //! 3.5 units from the camera (256 ulps of 3.5 are 6e-5); both are tested in
-//! `tests/stability.rs`.
+//! `tests/it/stability.rs`.
 use glam::{IVec4, Vec3, Vec4};
 
 const ORIGIN: f32 = 1.0 / 32.0;

@@ -8,8 +8,9 @@ use glam::Vec2;
 use rand::Rng;
 use rand_pcg::Pcg32;
 
-/// The fixed PCG increment shared by every sample stream (PCG's default stream).
-const STREAM: u64 = 0xda3e_39cb_94b9_5bdb;
+/// The fixed PCG increment shared by every sample stream and the noise permutation's shuffle
+/// (PCG's default stream).
+pub const STREAM: u64 = 0xda3e_39cb_94b9_5bdb;
 
 /// A stateless 64-bit mixer (SplitMix64's finaliser, Stafford's variant 13).
 #[inline]

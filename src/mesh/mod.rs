@@ -95,7 +95,7 @@ impl MeshParts {
 pub fn load_materials(
     obj: &Path,
     parts: &MeshParts,
-    root: Option<&crate::scene::Root>,
+    root: Option<&crate::os::Root>,
 ) -> Result<(PathBuf, Vec<mtl::MtlMaterial>), MeshError> {
     let at_line =
         |line: usize, message: String| MeshError::parse(obj, Location::line(line), message);
@@ -234,6 +234,45 @@ pub enum MeshError {
         at: Box<Location>,
         problem: DataProblem,
     },
+    /// The mesh's arrays did not fit in memory.
+    #[error("{}: {source}", path.display())]
+    OutOfMemory {
+        path: PathBuf,
+        source: crate::os::OutOfMemory,
+    },
+}
+
+impl MeshData {
+    /// The arrays of a mesh of `vertices` vertices (with normals and UVs if it has them) and
+    /// `triangles` triangles, reserved, or the error saying how much they needed.
+    pub(crate) fn reserve(
+        path: &Path,
+        vertices: usize,
+        normals: bool,
+        uvs: bool,
+        triangles: usize,
+    ) -> Result<MeshData, MeshError> {
+        use crate::os::alloc::try_with_capacity;
+        let what = || format!("a mesh of {vertices} vertices and {triangles} triangles");
+        let oom = |source| MeshError::OutOfMemory {
+            path: path.to_path_buf(),
+            source,
+        };
+        Ok(MeshData {
+            positions: try_with_capacity(vertices, what).map_err(oom)?,
+            normals: normals
+                .then(|| try_with_capacity(vertices, what))
+                .transpose()
+                .map_err(oom)?,
+            uvs: uvs
+                .then(|| try_with_capacity(vertices, what))
+                .transpose()
+                .map_err(oom)?,
+            triangles: try_with_capacity(triangles, what).map_err(oom)?,
+            parts: None,
+            repairs: Default::default(),
+        })
+    }
 }
 
 impl MeshError {
@@ -244,7 +283,8 @@ impl MeshError {
             | MeshError::Parse { path, .. }
             | MeshError::UnsupportedExtension { path }
             | MeshError::NoFaces { path, .. }
-            | MeshError::InvalidData { path, .. } => path,
+            | MeshError::InvalidData { path, .. }
+            | MeshError::OutOfMemory { path, .. } => path,
         }
     }
 

@@ -432,14 +432,8 @@ fn merge(path: &Path, models: &[tobj::Model]) -> Result<MeshData, MeshError> {
             },
         ));
     }
-    let mut mesh = MeshData {
-        positions: Vec::with_capacity(total),
-        normals: has_normals.then(|| Vec::with_capacity(total)),
-        uvs: has_uvs.then(|| Vec::with_capacity(total)),
-        triangles: Vec::with_capacity(meshes.iter().map(|m| m.indices.len() / 3).sum()),
-        parts: None,
-        repairs: Default::default(),
-    };
+    let triangles = meshes.iter().map(|m| m.indices.len() / 3).sum();
+    let mut mesh = MeshData::reserve(path, total, has_normals, has_uvs, triangles)?;
     for m in meshes {
         if m.indices.len() % 3 != 0 || m.positions.len() % 3 != 0 {
             return Err(MeshError::parse(

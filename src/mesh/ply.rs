@@ -83,14 +83,13 @@ pub(super) fn read<R: BufRead>(path: &Path, reader: R, len: u64) -> Result<MeshD
         ));
     }
     // Counts are now known to fit the file, so these reservations are bounded by its size.
-    let mut mesh = MeshData {
-        positions: Vec::with_capacity(vertex_count),
-        normals: layout.has_normals.then(|| Vec::with_capacity(vertex_count)),
-        uvs: layout.has_uvs.then(|| Vec::with_capacity(vertex_count)),
-        triangles: Vec::with_capacity(face_count),
-        parts: None,
-        repairs: Default::default(),
-    };
+    let mut mesh = MeshData::reserve(
+        path,
+        vertex_count,
+        layout.has_normals,
+        layout.has_uvs,
+        face_count,
+    )?;
     let last_needed = layout.vertex.max(layout.face).unwrap_or(0);
     let mut reader = Reader {
         path,

@@ -1,5 +1,5 @@
 //! The tile kernel: camera samples for a rectangle of pixels and a range of sample indices.
-use super::film::PixelSum;
+use super::film::{PixelSum, Rect, task_spread};
 use super::settings::Settings;
 use crate::geometry::Ray;
 use crate::integrator::{Counters, Integrator, IntegratorKind, Scratch};
@@ -7,41 +7,9 @@ use crate::math::rng::{SampleRng, stratified};
 use crate::scene::{Camera, Scene};
 use glam::Vec2;
 
-/// A pixel rectangle.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Rect {
-    pub x: u32,
-    pub y: u32,
-    pub w: u32,
-    pub h: u32,
-}
-
-impl Rect {
-    /// Row-major tiles of at most `size`×`size` covering `width`×`height`.
-    pub fn tiles(width: u32, height: u32, size: u32) -> Vec<Rect> {
-        let mut out = Vec::new();
-        for y in (0..height).step_by(size as usize) {
-            for x in (0..width).step_by(size as usize) {
-                out.push(Rect {
-                    x,
-                    y,
-                    w: size.min(width - x),
-                    h: size.min(height - y),
-                });
-            }
-        }
-        out
-    }
-
-    pub fn pixel_count(&self) -> u64 {
-        self.w as u64 * self.h as u64
-    }
-}
-
 /// The sums of a tile, and what it cost.
 #[derive(Clone, Debug)]
 pub struct TileResult {
-    pub rect: Rect,
     /// Row-major within the rectangle.
     pub pixels: Vec<PixelSum>,
     pub rays: u64,
@@ -80,16 +48,16 @@ fn render_tile_at(
     samples: std::ops::Range<u32>,
     scratch: &mut Scratch,
 ) -> TileResult {
-    let integrator = Integrator {
-        kind: settings.integrator,
-        max_depth: settings.max_depth,
-    };
     // Whitted stratifies the task's samples on their own grid: for a plain render that is
     // all `spp` of a pixel, and each pass of a progressive render is stratified by itself, so
     // a render stopped after any pass is an unbiased, stratified estimate.
-    let grid = match settings.integrator {
-        IntegratorKind::Whitted => (samples.len() as f32).sqrt() as u32,
-        IntegratorKind::Path => 0,
+    let max_depth = settings.max_depth;
+    let (integrator, grid) = match settings.integrator {
+        IntegratorKind::Whitted => (
+            Integrator::Whitted { max_depth },
+            (samples.len() as f32).sqrt() as u32,
+        ),
+        IntegratorKind::Path => (Integrator::Path { max_depth }, 0),
         IntegratorKind::Constant => return constant_tile(rect, samples),
     };
     let mut counters = Counters::default();
@@ -122,12 +90,11 @@ fn render_tile_at(
                 }
                 values[order[k as usize] as usize] = v;
             }
-            px.sum_sq = super::error::task_spread(&values);
+            px.sum_sq = task_spread(&values);
             pixels.push(px);
         }
     }
     TileResult {
-        rect,
         pixels,
         rays: counters.rays,
         nan_samples,
@@ -135,7 +102,7 @@ fn render_tile_at(
 }
 
 /// The position of each of a task's `n` samples in the order in which their differences make
-/// the variance estimate ([`super::error`]). The first `grid²` samples (one per stratum of the
+/// the variance estimate ([`super::film`]). The first `grid²` samples (one per stratum of the
 /// `grid`×`grid` grid, row by row) come first in boustrophedon order, so consecutive samples
 /// lie in neighbouring strata; the independent samples past the grid follow in index order.
 pub fn pairing_order(n: u32, grid: u32) -> Vec<u32> {
@@ -155,7 +122,6 @@ pub fn pairing_order(n: u32, grid: u32) -> Vec<u32> {
 fn constant_tile(rect: Rect, samples: std::ops::Range<u32>) -> TileResult {
     let n = samples.len() as f64;
     TileResult {
-        rect,
         pixels: vec![
             PixelSum {
                 sum: [n; 3],

@@ -38,7 +38,7 @@ pub struct SceneDesc {
     pub analytic: Option<Spanned<AnalyticDesc>>,
 }
 
-/// `[analytic]`: which closed form the scene's image has (see `render::analytic`).
+/// `[analytic]`: which closed form the scene's image has (see `study::analytic`).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AnalyticDesc {
@@ -235,14 +235,15 @@ pub struct ObjectDesc {
     /// Applied in the listed order: the first operation acts first.
     pub transform: Option<Vec<TransformOp>>,
     // sphere
-    pub center: Option<[f32; 3]>,
+    /// Points (`center`, `corner`, `point`) are read as f64 (see [`TransformOp`]).
+    pub center: Option<[f64; 3]>,
     pub radius: Option<f32>,
     // quad
-    pub corner: Option<[f32; 3]>,
+    pub corner: Option<[f64; 3]>,
     pub edge_u: Option<[f32; 3]>,
     pub edge_v: Option<[f32; 3]>,
     // plane
-    pub point: Option<[f32; 3]>,
+    pub point: Option<[f64; 3]>,
     pub normal: Option<[f32; 3]>,
     // mesh
     /// A name from `[meshes]` (shared, instanced) ...
@@ -251,26 +252,48 @@ pub struct ObjectDesc {
     pub file: Option<String>,
 }
 
-/// One transform operation.
+/// A number of a file as f64, for points: a decimal that is the shortest form of an f32 (as
+/// `3.9` or `1e-4`, which an f32 prints as) is read as that f32, exactly as the files were read
+/// in f32 before; any other (`20000003.9`, whose f32 is 20000004) as the nearest f64. So a
+/// scene near the origin loads the same numbers as before, a file written from f32 values
+/// scaled by a power of two stays exactly scaled, and a point far from the origin keeps the
+/// fraction f32 would lose.
+pub fn read_f64(v: f64) -> f64 {
+    let f = v as f32;
+    if f.is_finite() && format!("{f}").parse::<f64>() == Ok(v) {
+        f as f64
+    } else {
+        v
+    }
+}
+
+/// [`read_f64`] for each coordinate.
+pub fn read_point(p: [f64; 3]) -> glam::DVec3 {
+    glam::DVec3::from(p.map(read_f64))
+}
+
+/// One transform operation. Read as f64 and composed in f64 with the map into render space,
+/// then rounded to f32 once: a translation of 2e7 keeps its fraction (f32's spacing there is
+/// 2).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(rename_all = "lowercase", deny_unknown_fields)]
 pub enum TransformOp {
-    Translate([f32; 3]),
+    Translate([f64; 3]),
     Rotate {
-        axis: [f32; 3],
-        degrees: f32,
+        axis: [f64; 3],
+        degrees: f64,
     },
     Scale(ScaleArg),
     /// A row-major 4×4 affine matrix (the last row must be 0 0 0 1).
-    Matrix([[f32; 4]; 4]),
+    Matrix([[f64; 4]; 4]),
 }
 
 /// A uniform or per-axis scale.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(untagged)]
 pub enum ScaleArg {
-    Uniform(f32),
-    PerAxis([f32; 3]),
+    Uniform(f64),
+    PerAxis([f64; 3]),
 }
 
 /// The light types that are not shapes.
@@ -286,7 +309,8 @@ pub enum LightKind {
 pub struct LightDesc {
     #[serde(rename = "type")]
     pub kind: LightKind,
-    pub position: [f32; 3],
+    /// Read as f64, rounded once in render space.
+    pub position: [f64; 3],
     /// Radiant intensity in W/sr per channel.
     pub intensity: [f32; 3],
 }
@@ -310,7 +334,45 @@ pub enum CameraKind {
     Perspective,
 }
 
-/// A camera file.
+/// A camera file, its points read as f64 (render space's origin is its `position`, so a
+/// camera at 2e7 keeps its fraction).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraFile {
+    #[serde(rename = "type", default)]
+    pub kind: CameraKind,
+    pub position: [f64; 3],
+    pub look_at: [f64; 3],
+    pub up: [f32; 3],
+    /// Full field of view in degrees.
+    pub fov: f32,
+    #[serde(default)]
+    pub fov_axis: FovAxis,
+}
+
+impl CameraFile {
+    /// The camera with its points rounded to f32 where they are (world space).
+    pub fn to_desc(&self) -> CameraDesc {
+        self.with_points(
+            self.position.map(|v| v as f32),
+            self.look_at.map(|v| v as f32),
+        )
+    }
+
+    /// The camera with `position` and `look_at` replaced.
+    pub fn with_points(&self, position: [f32; 3], look_at: [f32; 3]) -> CameraDesc {
+        CameraDesc {
+            kind: self.kind,
+            position,
+            look_at,
+            up: self.up,
+            fov: self.fov,
+            fov_axis: self.fov_axis,
+        }
+    }
+}
+
+/// A camera as [`crate::scene::Camera`] takes it: in f32, in render space once loaded.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {

@@ -7,16 +7,12 @@ pub mod build;
 pub mod camera;
 pub mod desc;
 pub mod error;
-pub mod materials;
 pub mod parse;
 pub mod render_scene;
-pub mod root;
 pub mod shading_normal;
-pub mod textures;
 pub mod transform;
 
 pub use build::{LoadedScene, load_scene, load_scene_in};
 pub use camera::Camera;
 pub use error::SceneError;
 pub use render_scene::{Scene, SurfaceHit};
-pub use root::Root;

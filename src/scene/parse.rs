@@ -1,5 +1,5 @@
 //! Reading scene and camera files into their plain descriptions.
-use super::desc::{CameraDesc, SceneDesc};
+use super::desc::{CameraFile, SceneDesc};
 use super::error::{SceneError, line_of};
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
@@ -60,7 +60,7 @@ pub fn parse_scene(path: &Path) -> Result<Parsed<SceneDesc>, SceneError> {
 }
 
 /// Reads a camera file.
-pub fn parse_camera(path: &Path) -> Result<Parsed<CameraDesc>, SceneError> {
+pub fn parse_camera(path: &Path) -> Result<Parsed<CameraFile>, SceneError> {
     parse_file(path)
 }
 

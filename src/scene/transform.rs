@@ -1,40 +1,60 @@
-//! Object transforms: translate, rotate, scale and full matrices, composed in listed order.
-use super::desc::{ScaleArg, TransformOp};
-use glam::{Affine3A, Mat4, Vec3, Vec4};
+//! Object transforms: translate, rotate, scale and full matrices, composed in listed order,
+//! in f64 (the caller composes the result with the map into render space, still in f64, and
+//! rounds once).
+use super::desc::{ScaleArg, TransformOp, read_f64, read_point};
+use glam::{Affine3A, DAffine3, DMat4, DVec3, DVec4};
 
 /// Composes `ops` so that the first listed operation is applied to the object first.
 /// Returns a message on a singular or non-affine result.
-pub fn compose(ops: &[TransformOp]) -> Result<Affine3A, String> {
-    let mut m = Affine3A::IDENTITY;
+pub fn compose(ops: &[TransformOp]) -> Result<DAffine3, String> {
+    let mut m = DAffine3::IDENTITY;
     for op in ops {
         let step = match op {
-            TransformOp::Translate(t) => Affine3A::from_translation(Vec3::from(*t)),
+            TransformOp::Translate(t) => DAffine3::from_translation(read_point(*t)),
             TransformOp::Rotate { axis, degrees } => {
-                let a = Vec3::from(*axis);
+                let a = read_point(*axis);
                 if a.length_squared() == 0.0 || !a.is_finite() {
                     return Err("rotate: the axis must be a non-zero vector".into());
                 }
-                Affine3A::from_axis_angle(a.normalize(), degrees.to_radians())
+                DAffine3::from_axis_angle(a.normalize(), read_f64(*degrees).to_radians())
             }
-            TransformOp::Scale(ScaleArg::Uniform(s)) => Affine3A::from_scale(Vec3::splat(*s)),
-            TransformOp::Scale(ScaleArg::PerAxis(s)) => Affine3A::from_scale(Vec3::from(*s)),
+            TransformOp::Scale(ScaleArg::Uniform(s)) => {
+                DAffine3::from_scale(DVec3::splat(read_f64(*s)))
+            }
+            TransformOp::Scale(ScaleArg::PerAxis(s)) => DAffine3::from_scale(read_point(*s)),
             TransformOp::Matrix(rows) => {
-                let r = |i: usize| Vec4::from(rows[i]);
-                if r(3) != Vec4::new(0.0, 0.0, 0.0, 1.0) {
+                let r = |i: usize| DVec4::from(rows[i].map(read_f64));
+                if r(3) != DVec4::new(0.0, 0.0, 0.0, 1.0) {
                     return Err("matrix: the last row must be [0, 0, 0, 1]".into());
                 }
-                Affine3A::from_mat4(Mat4::from_cols(r(0), r(1), r(2), r(3)).transpose())
+                DAffine3::from_mat4(DMat4::from_cols(r(0), r(1), r(2), r(3)).transpose())
             }
         };
         m = step * m;
     }
-    let det = m.matrix3.determinant();
-    if !m.is_finite() || !det.is_normal() {
+    check(m.is_finite(), m.matrix3.determinant())?;
+    Ok(m)
+}
+
+/// The message for a transform that is not finite or whose determinant is not normal.
+pub fn check(finite: bool, det: f64) -> Result<(), String> {
+    if !finite || !det.is_normal() {
         return Err(format!(
             "the transform is singular or not finite (determinant {det})"
         ));
     }
-    Ok(m)
+    Ok(())
+}
+
+/// `m` rounded to f32, checked as [`compose`] checks (a transform finite in f64 may overflow
+/// f32, or its determinant underflow).
+pub fn to_f32(m: &DAffine3) -> Result<Affine3A, String> {
+    let f = Affine3A {
+        matrix3: m.matrix3.as_mat3().into(),
+        translation: m.translation.as_vec3().into(),
+    };
+    check(f.is_finite(), f.matrix3.determinant() as f64)?;
+    Ok(f)
 }
 
 /// True when `m` is a rotation, a uniform scale and a translation: it maps spheres to spheres.
@@ -52,6 +72,7 @@ pub fn is_similarity(m: &Affine3A) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DVec3 as Vec3;
 
     #[test]
     fn operations_apply_in_listed_order() {
@@ -79,6 +100,13 @@ mod tests {
         ])])
         .unwrap();
         assert_eq!(m.transform_point3(Vec3::ZERO), Vec3::new(5.0, 6.0, 7.0));
+        let far = compose(&[TransformOp::Translate([2e7 + 0.25, 0.0, 0.0])]).unwrap();
+        assert_eq!(far.translation.x, 2e7 + 0.25);
+        let near = compose(&[TransformOp::Translate([0.3, 3.9, 1e-4])]).unwrap();
+        assert_eq!(
+            near.translation,
+            Vec3::new(0.3f32 as f64, 3.9f32 as f64, 1e-4f32 as f64)
+        );
         assert!(compose(&[TransformOp::Matrix([[0.0; 4]; 4])]).is_err());
     }
 
@@ -93,8 +121,8 @@ mod tests {
             TransformOp::Scale(ScaleArg::Uniform(3.0)),
         ])
         .unwrap();
-        assert!(is_similarity(&s));
+        assert!(is_similarity(&to_f32(&s).unwrap()));
         let e = compose(&[TransformOp::Scale(ScaleArg::PerAxis([1.0, 2.0, 1.0]))]).unwrap();
-        assert!(!is_similarity(&e));
+        assert!(!is_similarity(&to_f32(&e).unwrap()));
     }
 }

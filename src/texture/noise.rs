@@ -13,12 +13,10 @@
 //! Lattice coordinates are floored in `f64` and wrapped modulo 256 (the permutation's period, as
 //! pbrt-v4 wraps its noise coordinates), so any finite `f32` input, however large or negative,
 //! gives an index in range and a fractional part in `[0, 1)`; non-finite input gives 0.
+use crate::math::rng::{STREAM, mix64};
 use glam::Vec3;
 use rand::Rng;
 use rand_pcg::Pcg32;
-
-/// The fixed PCG32 increment (stream) of the permutation shuffle.
-const STREAM: u64 = 0xda3e_39cb_94b9_5bdb;
 
 /// XORed into the seed before hashing, so the permutation's stream is unrelated to any other
 /// stream that a renderer derives from the same scene seed.
@@ -27,14 +25,6 @@ const DOMAIN: u64 = 0x6e6f_6973_6550_6572; // "noisePer"
 /// The most octaves `turbulence` sums; beyond 16 the terms are below 2^-16 of the first and
 /// `2^i p` starts to lose every fractional bit of `p`.
 pub const MAX_OCTAVES: u32 = 16;
-
-/// SplitMix64's finaliser: spreads nearby seeds (0, 1, 2, ...) over unrelated PCG states.
-#[inline]
-fn mix64(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
 
 /// An unbiased integer uniform in `0..n` (`n >= 1`) by rejection from 32-bit words.
 #[inline]

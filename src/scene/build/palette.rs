@@ -3,13 +3,13 @@
 //! name with `usemtl`. A scene material with the same name as an `.mtl` material overrides
 //! it; an object's own `material` overrides them all (and then the library is never read).
 use super::Builder;
+use super::materials::{NormalDesc, build_material};
 use crate::material::{Diffuse, Material};
 use crate::math::Rgb;
 use crate::mesh::mtl::MtlMaterial;
 use crate::mesh::{MeshData, load_materials};
 use crate::scene::desc::{ObjectDesc, ShapeKind};
 use crate::scene::error::SceneError;
-use crate::scene::materials::{NormalDesc, build_material};
 use crate::scene::render_scene::SceneInfo;
 use crate::scene::shading_normal::NormalMod;
 use crate::texture::Texture;
@@ -211,5 +211,41 @@ impl Builder<'_> {
         );
         pal.library_ids.insert(key, id);
         Ok(id)
+    }
+
+    /// The index of texture `name` (named by material `user`), building it on first use.
+    fn texture<T>(
+        &mut self,
+        name: &str,
+        space: ColorSpace,
+        user: &Spanned<T>,
+        ids: &mut BTreeMap<(String, ColorSpace), u32>,
+        textures: &mut Vec<Texture>,
+        info: &mut SceneInfo,
+    ) -> Result<u32, SceneError> {
+        if let Some(&i) = ids.get(&(name.to_string(), space)) {
+            return Ok(i);
+        }
+        let desc = &self.parsed.desc;
+        let t = desc.textures.get(name).ok_or_else(|| {
+            let known: Vec<&str> = desc.textures.keys().map(|k| k.as_str()).collect();
+            self.err(
+                user,
+                format!(
+                    "unknown texture `{name}` (the scene defines: {})",
+                    if known.is_empty() {
+                        "none".to_string()
+                    } else {
+                        known.join(", ")
+                    }
+                ),
+            )
+        })?;
+        let seed = desc.render.seed.unwrap_or(0);
+        let built = self.textures.build(self.parsed, name, t, seed, space)?;
+        info.textures.push(format!("{name} ({})", built.kind()));
+        textures.push(built);
+        ids.insert((name.to_string(), space), textures.len() as u32 - 1);
+        Ok(textures.len() as u32 - 1)
     }
 }

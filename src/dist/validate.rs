@@ -1,0 +1,90 @@
+//! What the server checks before it believes a worker: a worker claims a sane number of
+//! threads, and a result answers a task that worker holds, covers exactly that task's pixels
+//! and samples, and carries finite, non-negative sums. Each check gives the reason the worker
+//! is dropped for.
+use super::peer::Peer;
+use super::protocol::{Loaded, Traced};
+
+/// Most render threads a worker may claim; more is a lie that would hand it the frame.
+pub const MAX_WORKER_THREADS: u32 = 4096;
+
+/// A worker's `Loaded`.
+pub fn check_loaded(l: &Loaded) -> Result<(), String> {
+    if l.threads > MAX_WORKER_THREADS {
+        return Err(format!(
+            "it claims {} render threads (at most {MAX_WORKER_THREADS})",
+            l.threads
+        ));
+    }
+    Ok(())
+}
+
+/// A result from `peer`, against the task it was given.
+pub fn check_traced(peer: &Peer, t: &Traced) -> Result<(), String> {
+    let (got, id) = (&t.task, t.task.id);
+    let Some(given) = peer.in_flight.get(&id) else {
+        return Err(if peer.returned.contains(&id) {
+            format!("a second result for task {id}")
+        } else {
+            format!("a result for task {id}, which it was not given")
+        });
+    };
+    let want = &given.task;
+    if got.rect != want.rect {
+        return Err(format!(
+            "a result for task {id} covers {}x{} pixels at ({}, {}), the task {}x{} at ({}, {})",
+            got.rect.w,
+            got.rect.h,
+            got.rect.x,
+            got.rect.y,
+            want.rect.w,
+            want.rect.h,
+            want.rect.x,
+            want.rect.y
+        ));
+    }
+    if got.samples != want.samples {
+        return Err(format!(
+            "a result for task {id} has samples {}..{}, the task {}..{}",
+            got.samples.start, got.samples.end, want.samples.start, want.samples.end
+        ));
+    }
+    // The wire's decoder already refuses this; the in-process transport carries no bytes.
+    let n = got.rect.pixel_count();
+    if t.sum.len() as u64 != n || t.sum_sq.len() as u64 != n {
+        return Err(format!(
+            "a result for task {id} has {} sums and {} spreads, its {}x{} rectangle needs {n}",
+            t.sum.len(),
+            t.sum_sq.len(),
+            got.rect.w,
+            got.rect.h
+        ));
+    }
+    check_colours(t)
+}
+
+/// NaN, infinite or negative sums cannot be merged: a renderer's samples are finite and
+/// non-negative (the worker replaces bad ones by zero and counts them).
+fn check_colours(t: &Traced) -> Result<(), String> {
+    let bad = |v: &[f32; 3]| v.iter().any(|c| !c.is_finite() || *c < 0.0);
+    let Some(at) = t
+        .sum
+        .iter()
+        .position(bad)
+        .or_else(|| t.sum_sq.iter().position(bad))
+    else {
+        return Ok(());
+    };
+    let rect = t.task.rect;
+    let w = rect.w.max(1) as usize;
+    let (x, y) = (rect.x as usize + at % w, rect.y as usize + at / w);
+    let v = if bad(&t.sum[at]) {
+        t.sum[at]
+    } else {
+        t.sum_sq[at]
+    };
+    Err(format!(
+        "a result for task {} has the colour {v:?} at pixel ({x}, {y})",
+        t.task.id
+    ))
+}

@@ -1,0 +1,288 @@
+//! From description to render-time scene: resolves names and paths, loads each mesh once,
+//! builds the BVHs and the lights. Errors name the file and the line of the offending table.
+//!
+//! The build runs in stages, in order, each in its own file: [`meshes`] (which objects use
+//! which file, each loaded once), [`palette`] (the materials and textures objects use),
+//! [`objects`] (one function per shape kind), [`merged`] (single-use meshes baked into one
+//! BVH), [`lights`] (point lights and the environment) and [`accel`] (the top-level BVH).
+use super::desc::{CameraDesc, CameraFile, RenderDesc, SceneDesc, read_point};
+use super::error::SceneError;
+use super::parse::{Parsed, parse_camera, parse_scene, parse_str};
+use super::render_scene::{Scene, SceneInfo};
+use crate::light::Distribution1D;
+use crate::math::Rgb;
+use crate::os::Root;
+use glam::{DAffine3, DVec3, Vec3};
+use std::path::{Path, PathBuf};
+use textures::TextureBuilder;
+use toml::Spanned;
+
+mod accel;
+mod keys;
+mod lights;
+mod materials;
+mod merged;
+mod meshes;
+mod objects;
+mod palette;
+mod textures;
+
+/// A scene ready to render, with its camera description and default settings.
+pub struct LoadedScene {
+    /// In render space: world space translated so that the camera sits at the origin.
+    pub scene: Scene,
+    /// The camera, in render space (its position is the origin).
+    pub camera: CameraDesc,
+    /// Where render space's origin is in world space: the camera's world position (rounded to
+    /// f32; [`LoadedScene::origin_f64`] is exact). Subtract it from a world point, then
+    /// multiply by [`LoadedScene::scale`], to get the render-space point.
+    pub origin: Vec3,
+    /// The camera's world position as read (f64), which the scene's points are measured from.
+    pub origin_f64: DVec3,
+    /// Render-space lengths per world length: a power of two, 1 unless the camera is nearer
+    /// than 2^-10 or farther than 2^10 from its `look_at` point (see [`render_scale`]).
+    pub scale: f64,
+    pub scene_path: PathBuf,
+    pub camera_path: PathBuf,
+    pub defaults: RenderDesc,
+    /// Every file the render depends on: scene, camera and assets.
+    pub files: Vec<PathBuf>,
+    /// The scene's `[analytic]` case, if it has a closed-form image.
+    pub analytic: Option<super::desc::AnalyticCase>,
+    /// What loading repaired or skipped, one counted line each (see
+    /// [`crate::mesh::MeshRepairs`]). The scene still renders.
+    pub warnings: Vec<String>,
+}
+
+impl LoadedScene {
+    /// Prints the load warnings to stderr, one `distray: warning:` line each.
+    pub fn print_warnings(&self) {
+        for w in &self.warnings {
+            eprintln!("distray: warning: {w}");
+        }
+    }
+}
+
+/// Loads a scene file and its camera (`camera` overrides the scene's default camera; a
+/// relative override is taken from the working directory, the scene's own from the scene's
+/// folder).
+pub fn load_scene(path: &Path, camera: Option<&Path>) -> Result<LoadedScene, SceneError> {
+    load_scene_in(path, camera, None)
+}
+
+/// As [`load_scene`], reading only files inside `root` when one is given: each path is
+/// checked before it is opened (see [`super::root`]).
+pub fn load_scene_in(
+    path: &Path,
+    camera: Option<&Path>,
+    root: Option<&Root>,
+) -> Result<LoadedScene, SceneError> {
+    let confine = |p: &Path| match root {
+        Some(r) => r.check(p).map(|_| ()).map_err(|message| SceneError::File {
+            path: p.to_path_buf(),
+            message,
+        }),
+        None => Ok(()),
+    };
+    confine(path)?;
+    let parsed = parse_scene(path)?;
+    let camera_path = match (camera, &parsed.desc.camera) {
+        (Some(c), _) => c.to_path_buf(),
+        (None, Some(c)) => parsed.dir().join(c.get_ref()),
+        (None, None) => {
+            return Err(SceneError::File {
+                path: path.to_path_buf(),
+                message: "the scene names no camera: add `camera = \"../cameras/NAME.toml\"` or pass --camera".into(),
+            });
+        }
+    };
+    confine(&camera_path)?;
+    let cam = parse_camera(&camera_path)?;
+    finish_load(path, parsed, camera_path, cam, root)
+}
+
+/// [`load_scene`] from texts already in memory, as if read from `path` and `camera_path`
+/// (which name errors and resolve the scene's relative paths; the scene's own `camera` key is
+/// ignored). Meshes and image textures that the scene names are still read from disk. For
+/// tests and fuzzing.
+pub fn load_scene_str(
+    path: &Path,
+    text: &str,
+    camera_path: &Path,
+    camera_text: &str,
+) -> Result<LoadedScene, SceneError> {
+    let parsed = parse_str(path, text.to_string())?;
+    let cam = parse_str(camera_path, camera_text.to_string())?;
+    finish_load(path, parsed, camera_path.to_path_buf(), cam, None)
+}
+
+/// The rest of [`load_scene_in`], once both files are parsed.
+fn finish_load(
+    path: &Path,
+    parsed: Parsed<SceneDesc>,
+    camera_path: PathBuf,
+    cam: Parsed<CameraFile>,
+    root: Option<&Root>,
+) -> Result<LoadedScene, SceneError> {
+    // Render space, as pbrt-v4's camera-world space: the world translated so that the camera
+    // is at the origin. Floats are densest near the origin, so a scene far from the world's
+    // origin (a Cornell box at 1e5) renders as it would at home; only the input coordinates
+    // carry their own rounding. Points are read as f64 and each object's transform is
+    // composed with the map into render space in f64, so they are rounded to f32 once, here,
+    // where f32 is dense.
+    let origin = read_point(cam.desc.position);
+    let look_at = read_point(cam.desc.look_at);
+    let scale = render_scale(look_at.distance(origin));
+    let camera: CameraDesc = cam
+        .desc
+        .with_points([0.0; 3], to_render_space(look_at, origin, scale).into());
+    let mut builder = Builder::new(&parsed, origin, scale, root);
+    let scene = builder.build()?;
+    let mut files = vec![path.to_path_buf(), camera_path.clone()];
+    files.extend(builder.assets.iter().cloned());
+    Ok(LoadedScene {
+        scene,
+        camera,
+        origin: origin.as_vec3(),
+        origin_f64: origin,
+        scale,
+        scene_path: path.to_path_buf(),
+        camera_path,
+        defaults: builder.render_defaults(),
+        files,
+        warnings: builder.warnings,
+        analytic: parsed.desc.analytic.as_ref().map(|a| a.get_ref().case),
+    })
+}
+
+/// Render space's scale for a camera `distance` from its `look_at` point: a power of two, 1
+/// while the distance is in [2^-10, 2^10), else 2^-20n for the n that brings it there. A scene
+/// scaled by 2^20n (camera alike) thus has the same render space, exactly, as at unit scale
+/// (so the same image, bit for bit), and a scene of any size renders with its numbers near 1.
+/// The exponent is read from the bits, so the choice is exact at every power of two.
+pub fn render_scale(distance: f64) -> f64 {
+    if !distance.is_normal() {
+        return 1.0;
+    }
+    let exponent = ((distance.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+    2f64.powi(-20 * (exponent + 10).div_euclid(20))
+}
+
+/// `(p - origin) · scale`, rounded once (computed in f64).
+fn to_render_space(p: DVec3, origin: DVec3, scale: f64) -> Vec3 {
+    ((p - origin) * scale).as_vec3()
+}
+
+/// `xf` followed by the map into render space, in f64 (the scale is a power of two, so the
+/// linear part is scaled exactly). Round it, or the points it maps, to f32 once.
+fn into_render_space(xf: DAffine3, origin: DVec3, scale: f64) -> DAffine3 {
+    DAffine3 {
+        matrix3: xf.matrix3 * scale,
+        translation: (xf.translation - origin) * scale,
+    }
+}
+
+struct Builder<'a> {
+    parsed: &'a Parsed<SceneDesc>,
+    /// Files outside it are not read.
+    root: Option<&'a Root>,
+    /// Render space's origin in world space.
+    origin: DVec3,
+    /// Render-space lengths per world length (a power of two).
+    scale: f64,
+    assets: Vec<PathBuf>,
+    warnings: Vec<String>,
+    textures: TextureBuilder,
+}
+
+fn rgb(a: [f32; 3]) -> Rgb {
+    Rgb::from(a)
+}
+
+impl<'a> Builder<'a> {
+    fn new(
+        parsed: &'a Parsed<SceneDesc>,
+        origin: DVec3,
+        scale: f64,
+        root: Option<&'a Root>,
+    ) -> Self {
+        let mut textures = TextureBuilder::new(origin.as_vec3(), scale as f32);
+        textures.root = root.cloned();
+        Builder {
+            parsed,
+            root,
+            origin,
+            scale,
+            assets: Vec::new(),
+            warnings: Vec::new(),
+            textures,
+        }
+    }
+
+    fn render_defaults(&self) -> RenderDesc {
+        let r = &self.parsed.desc.render;
+        RenderDesc {
+            width: r.width,
+            height: r.height,
+            spp: r.spp,
+            integrator: r.integrator,
+            max_depth: r.max_depth,
+            seed: r.seed,
+        }
+    }
+
+    fn err<T>(&self, spanned: &Spanned<T>, msg: impl Into<String>) -> SceneError {
+        self.parsed.error_at(spanned.span(), msg)
+    }
+
+    /// The stages, in order.
+    fn build(&mut self) -> Result<Scene, SceneError> {
+        let mut info = SceneInfo::default();
+        let mut meshes = self.load_meshes()?;
+        // Materials, only those some object uses, and textures, only those they use.
+        let (palette, materials) = self.palette(&meshes.of_objects(), &mut info)?;
+        self.report_repairs(&meshes, &mut info);
+        self.assets.extend(self.textures.files.iter().cloned());
+        let mut top = self.objects(&mut meshes, &palette, &materials, &mut info)?;
+        top.add_merged(&mut info);
+        self.point_lights(&mut top.lights, &mut info)?;
+        let environment = self.environment(&mut info)?;
+        let accel = self.accel(top.prims, top.planes, &mut info)?;
+        self.summarise(&mut info);
+        let light_pick = Distribution1D::new(top.lights.iter().map(|l| l.power()));
+        Ok(Scene {
+            accel,
+            objects: top.objects,
+            materials: palette.materials,
+            two_sided_materials: palette.two_sided,
+            material_textures: palette.textures_of,
+            material_normals: palette.normals,
+            textures: palette.textures,
+            lights: top.lights,
+            light_pick,
+            environment,
+            info,
+        })
+    }
+
+    /// The counts the stages do not keep: objects, assets, and what the scene leaves out.
+    fn summarise(&self, info: &mut SceneInfo) {
+        info.objects = self.parsed.desc.objects.len();
+        info.assets = self
+            .assets
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        for (unused, what) in [
+            (info.distinct_meshes == 0, "triangle BVH"),
+            (info.instances == 0, "mesh instancing"),
+            (info.area_lights == 0, "area-light sampling tables"),
+            (info.textures.is_empty(), "textures"),
+            (info.normal_maps == 0, "normal and bump maps"),
+        ] {
+            if unused {
+                info.left_out.push(what.to_string());
+            }
+        }
+    }
+}

@@ -1,0 +1,335 @@
+//! Distributed rendering: the same bytes through every transport and rank count, workers that
+//! join late or whose files differ, and peers that send garbage.
+use crate::common;
+use common::*;
+use std::path::{Path, PathBuf};
+
+/// A small render: 64x48 at 9 spp.
+const SMALL: [&str; 4] = ["--size", "64x48", "--spp", "9"];
+const CORNELL: &str = "scenes/cornell.toml";
+
+fn render(out: &Path, extra: &[&str]) {
+    cli_render(CORNELL, out, &[&SMALL[..], extra].concat());
+}
+
+/// `distray serve` with `workers` TCP workers, every one of which takes part (`--wait-workers`;
+/// a worker joining mid-render has its own test below: this render is too short for one).
+fn render_tcp(out: &Path, extra: &[&str], workers: usize) -> String {
+    tcp_render(CORNELL, out, &[&SMALL[..], extra].concat(), workers)
+}
+
+/// `mpirun -np N distray render` of the small Cornell render to `out`, with `extra` flags.
+#[cfg(feature = "mpi")]
+fn mpi_render_small(
+    np: usize,
+    out: &Path,
+    extra: &[&str],
+    envs: &[(&str, &str)],
+) -> std::process::Output {
+    mpi_render(np, CORNELL, out, &[&SMALL[..], extra].concat(), envs)
+}
+
+#[cfg(feature = "mpi")]
+fn render_mpi(np: usize, out: &Path, extra: &[&str]) {
+    mpi_render_ok(np, CORNELL, out, &[&SMALL[..], extra].concat());
+}
+
+#[test]
+fn every_transport_and_rank_count_gives_the_same_bytes() {
+    let d = temp_dir("transports");
+    for integrator in ["path", "whitted"] {
+        for ext in ["exr", "png"] {
+            let out = |tag: &str| d.join(format!("{integrator}-{tag}.{ext}"));
+            let flags = ["--integrator", integrator];
+            let reference: PathBuf = out("t1");
+            render(&reference, &[&flags[..], &["--threads", "1"]].concat());
+            let mut others = vec![];
+            let t2 = out("t2");
+            render(&t2, &[&flags[..], &["--threads", "2"]].concat());
+            others.push(("render --threads 2", t2));
+            for workers in 1..=3 {
+                let p = out(&format!("tcp{workers}"));
+                render_tcp(&p, &flags, workers);
+                others.push(("serve", p));
+            }
+            #[cfg(feature = "mpi")]
+            for np in [2, 3, 4] {
+                let p = out(&format!("mpi{np}"));
+                render_mpi(np, &p, &flags);
+                others.push(("mpirun", p));
+            }
+            let want = read(&reference);
+            for (how, p) in &others {
+                assert!(
+                    read(p) == want,
+                    "{integrator} {ext}: {how} ({}) differs from render --threads 1",
+                    p.display()
+                );
+            }
+        }
+    }
+    // A different seed changes the bytes, so the comparison above can fail.
+    let other = d.join("seed.exr");
+    render(&other, &["--seed", "7", "--integrator", "whitted"]);
+    assert_ne!(read(&other), read(&d.join("whitted-t1.exr")));
+}
+
+#[test]
+fn a_worker_joining_mid_render_takes_work() {
+    let d = temp_dir("late");
+    let out = d.join("late.exr");
+    let stats = d.join("late.json");
+    // About 2 s of work for one thread.
+    let args = [
+        "--size",
+        "160x120",
+        "--spp",
+        "128",
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ];
+    let server = Server::start(Path::new(ROOT), "scenes/cornell.toml", &args);
+    let first = server.worker(Path::new(ROOT), &["--threads", "1"]);
+    // Wait until the first worker is rendering, then join.
+    let t0 = std::time::Instant::now();
+    while !server.log().contains("waiting for workers") && t0.elapsed().as_secs() < 30 {
+        std::thread::yield_now();
+    }
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let second = server.worker(Path::new(ROOT), &["--threads", "1"]);
+    let (ok, log) = server.wait();
+    assert!(ok, "{log}");
+    assert!(finish(first).0 && finish(second).0);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let workers = json["workers"].as_array().unwrap();
+    assert_eq!(workers.len(), 2, "{json}");
+    for w in workers {
+        assert!(
+            w["tasks"].as_u64().unwrap() > 0,
+            "a worker did nothing: {json}"
+        );
+    }
+    assert_eq!(json["transport"], "tcp");
+    assert_eq!(json["ranks"], 3);
+    assert!(json["server_cpu_seconds"].as_f64().unwrap() > 0.0);
+    assert!(json["bytes_received"].as_u64().unwrap() >= 160 * 120 * 24);
+    // And the image is the local one.
+    let local = d.join("local.exr");
+    cli_render(CORNELL, &local, &["--size", "160x120", "--spp", "128"]);
+    assert!(read(&local) == read(&out), "the late-join render differs");
+}
+
+/// Copies the Cornell scene, camera and meshes under `dir`, keeping their relative layout.
+fn copy_cornell(dir: &Path) {
+    for sub in ["scenes/assets/cornell", "cameras"] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+    }
+    for f in ["scenes/cornell.toml", "cameras/cornell.toml"] {
+        std::fs::copy(Path::new(ROOT).join(f), dir.join(f)).unwrap();
+    }
+    for e in std::fs::read_dir(Path::new(ROOT).join("scenes/assets/cornell")).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(
+            e.path(),
+            dir.join("scenes/assets/cornell").join(e.file_name()),
+        )
+        .unwrap();
+    }
+}
+
+#[test]
+fn a_worker_whose_files_differ_is_refused_and_the_file_named() {
+    let (server_dir, bad_dir) = cornell_copies("hash");
+    let out = server_dir.join("out.exr");
+    let mut args = SMALL.to_vec();
+    args.extend(["-o", out.to_str().unwrap()]);
+    let server = Server::start(&server_dir, "scenes/cornell.toml", &args);
+    let (ok, err) = finish(server.worker(&bad_dir, &["--threads", "1"]));
+    assert!(!ok, "the worker with different files rendered");
+    assert!(
+        err.contains("scenes/assets/cornell/large-box.obj") && err.contains("differs"),
+        "the worker does not name the file: {err}"
+    );
+    // The server said which worker and which file, and is still waiting for a good one.
+    let t0 = std::time::Instant::now();
+    while !server.log().contains("dropped") && t0.elapsed().as_secs() < 30 {
+        std::thread::yield_now();
+    }
+    let log = server.log();
+    assert!(
+        log.contains("worker") && log.contains("large-box.obj") && log.contains("differs"),
+        "{log}"
+    );
+    let good = server.worker(&server_dir, &["--threads", "2"]);
+    let (ok, log) = server.wait();
+    assert!(ok, "{log}");
+    assert!(finish(good).0);
+    assert!(out.exists());
+}
+
+#[test]
+fn work_without_a_server_fails_with_a_clear_message() {
+    // A port nobody listens on: bind, note the port, close.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let out = distray_cmd(60)
+        .args(["work", "--connect", &format!("127.0.0.1:{port}")])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cannot connect to 127.0.0.1:"), "{err}");
+}
+
+#[cfg(not(feature = "mpi"))]
+#[test]
+fn an_mpi_launch_of_a_build_without_mpi_says_how_to_fix_it() {
+    let out = distray_cmd(60)
+        .current_dir(ROOT)
+        .env("OMPI_COMM_WORLD_SIZE", "3")
+        .args(["render", "scenes/cornell.toml", "-o", "/dev/null.png"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--features mpi"), "{err}");
+}
+
+#[cfg(all(feature = "mpi", feature = "test-hooks"))]
+#[test]
+fn a_panic_on_a_rank_aborts_the_whole_job() {
+    let d = temp_dir("panic");
+    let out = d.join("p.exr");
+    let t0 = std::time::Instant::now();
+    let o = mpi_render_small(3, &out, &[], &[("DISTRAY_TEST_PANIC_TASK", "2")]);
+    assert!(!o.status.success());
+    assert_ne!(o.status.code(), Some(124), "the job hung until the timeout");
+    assert!(t0.elapsed().as_secs() < 120);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("task 2 panics"), "{err}");
+    assert!(err.contains("aborting the MPI job"), "{err}");
+    assert!(!out.exists());
+}
+
+/// Copies the Cornell scene into two folders, the second with one mesh changed by a comment.
+fn cornell_copies(tag: &str) -> (PathBuf, PathBuf) {
+    let good = temp_dir(&format!("{tag}-good"));
+    let bad = temp_dir(&format!("{tag}-bad"));
+    copy_cornell(&good);
+    copy_cornell(&bad);
+    let mesh = bad.join("scenes/assets/cornell/large-box.obj");
+    let text = std::fs::read_to_string(&mesh).unwrap();
+    std::fs::write(&mesh, format!("{text}# edited\n")).unwrap();
+    (good, bad)
+}
+
+#[cfg(feature = "mpi")]
+#[test]
+fn an_mpi_rank_whose_files_differ_is_refused_and_the_render_goes_on() {
+    let (good, bad) = cornell_copies("mpihash");
+    let out = good.join("o.exr");
+    let stats = good.join("o.json");
+    let mut args = vec!["render", "scenes/cornell.toml", "--quiet"];
+    args.extend(SMALL);
+    args.extend([
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    // Two app contexts: ranks 0 and 1 in the good copy, rank 2 in the bad one.
+    let mut c = std::process::Command::new("timeout");
+    strip_launcher_env(&mut c);
+    c.args(["300", "mpirun", "--oversubscribe", "-np", "2", "-wdir"])
+        .arg(&good)
+        .arg(env!("CARGO_BIN_EXE_distray"))
+        .args(&args)
+        .args([":", "-np", "1", "-wdir"])
+        .arg(&bad)
+        .arg(env!("CARGO_BIN_EXE_distray"))
+        .args(&args)
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+    let o = c.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("worker rank 2 dropped")
+            && err.contains("scenes/assets/cornell/large-box.obj")
+            && err.contains("differs"),
+        "the server does not name the rank and the file: {err}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(
+        json["dropped_workers"].as_array().unwrap().len(),
+        1,
+        "{json}"
+    );
+    let reference = good.join("r.exr");
+    render(&reference, &[]);
+    assert!(
+        read(&reference) == read(&out),
+        "the render without rank 2 differs"
+    );
+}
+
+#[cfg(feature = "mpi")]
+#[test]
+fn mpi_stats_name_the_transport_ranks_and_workers() {
+    let d = temp_dir("mpistats");
+    let out = d.join("s.exr");
+    let stats = d.join("s.json");
+    let o = mpi_render_small(3, &out, &["--stats", stats.to_str().unwrap()], &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["transport"], "mpi");
+    assert_eq!(json["ranks"], 3);
+    let workers = json["workers"].as_array().unwrap();
+    assert_eq!(workers.len(), 2);
+    // Two ranks share two cores: one render thread each by default.
+    assert!(workers.iter().all(|w| w["threads"] == 1), "{json}");
+    let pixels: u64 = workers.iter().map(|w| w["pixels"].as_u64().unwrap()).sum();
+    assert_eq!(pixels, 64 * 48);
+}
+
+#[test]
+fn in_process_workers_give_the_film_of_one() {
+    use distray::dist::{render_local, render_local_workers};
+    use distray::render::Settings;
+    use distray::scene::{Camera, load_scene};
+    let loaded = load_scene(&Path::new(ROOT).join("scenes/cornell.toml"), None).unwrap();
+    let mut s = Settings::from_scene(&loaded.defaults);
+    s.width = 48;
+    s.height = 40;
+    s.spp = 5;
+    let cam = Camera::new(&loaded.camera, s.width, s.height).unwrap();
+    let (one, _) = render_local(&loaded.scene, &cam, &s, 1, &|_| {}).unwrap();
+    // Any number of threads gives the same sums and sums of squares, bit for bit.
+    let (threads, _) = render_local(&loaded.scene, &cam, &s, 3, &|_| {}).unwrap();
+    assert!(
+        one.pixels == threads.pixels,
+        "sums and sums of squares must match bit for bit"
+    );
+    let (three, report) = render_local_workers(
+        &loaded.scene,
+        &cam,
+        &s,
+        &[1, 2, 1],
+        &distray::dist::ServeOptions::plain(&|_, _| {}),
+    )
+    .unwrap();
+    assert_eq!(one.pixels, three.pixels);
+    assert_eq!(report.workers.len(), 3);
+    assert_eq!(
+        report.workers.iter().map(|w| w.pixels).sum::<u64>(),
+        48 * 40
+    );
+}

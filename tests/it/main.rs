@@ -1,0 +1,32 @@
+//! The integration tests, built as one target: each file of this folder is a module, so the
+//! suite links once instead of once per file. Run one file's tests with a filter, e.g.
+//! `cargo test --profile ci --test it distributed::`.
+
+mod common;
+
+mod analytic_scenes;
+mod checkpoint;
+mod cli;
+mod confinement;
+mod converge;
+mod cornell_golden;
+mod distributed;
+mod error_tracking;
+mod faults;
+#[cfg(feature = "fuzzing")]
+mod fuzz_corpus;
+mod geometry;
+mod hostile_peer;
+mod image_io;
+mod integrators;
+mod isa;
+mod load;
+mod mesh_loading;
+mod normal_maps;
+mod obj_materials;
+mod scaling_model;
+mod scene_errors;
+mod seed_golden;
+mod seed_scenes;
+mod stability;
+mod textures;
