@@ -12,8 +12,9 @@
 # 3. The TCP variant (slurm/render-tcp.sbatch, 2 workers) gives the same image.
 #
 # Needs root (it installs packages and runs the daemons). Installs slurm-wlm and munge with
-# apt-get when they are missing. Uses target/release/distray built with --features mpi
-# (builds it if needed).
+# apt-get when they are missing. Uses target/$PROFILE/distray built with --features
+# $FEATURES (builds it if needed; defaults: PROFILE=release, FEATURES=mpi; scripts/test.sh
+# passes the profile and features its tests already built, so nothing is compiled again).
 # Usage: scripts/test-slurm.sh        (about a minute on 2 cores once installed)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -33,8 +34,10 @@ if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
     slurm-wlm munge >/dev/null
 fi
-cargo build --release --features mpi -q
-BIN=$ROOT/target/release/distray
+PROFILE=${PROFILE:-release}
+FEATURES=${FEATURES:-mpi}
+cargo build --profile "$PROFILE" --features "$FEATURES" -q
+BIN=$ROOT/target/$PROFILE/distray
 
 T=$(mktemp -d /tmp/distray-slurm.XXXXXX)
 PIDS=()

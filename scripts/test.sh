@@ -14,7 +14,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-log() { printf '\n== %s\n' "$*" >&2; }
+log() { printf '\n== [%ds] %s\n' "$SECONDS" "$*" >&2; }
 
 ensure_apt() {
   local missing=()
@@ -63,7 +63,7 @@ bash scripts/fuzz.sh 20
 
 log "SLURM: scripts/test-slurm.sh (a one-node cluster on localhost)"
 if [ "$(id -u)" -eq 0 ]; then
-  bash scripts/test-slurm.sh
+  PROFILE=ci FEATURES=mpi,fuzzing,test-hooks bash scripts/test-slurm.sh
 else
   echo "test.sh: NOT RUN: scripts/test-slurm.sh needs root (it installs slurm-wlm and munge and runs the daemons)" >&2
 fi

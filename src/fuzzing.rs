@@ -137,7 +137,9 @@ fn mesh_target(name: &str, data: &[u8]) {
     };
     check_mesh(&mesh);
     if BUILD_BVH {
-        let mesh = Mesh::new(mesh);
+        let Ok(mesh) = Mesh::new(mesh) else {
+            return;
+        };
         let _ = mesh.intersect(Vec3A::new(0.0, 0.0, -10.0), Vec3A::Z, f32::INFINITY);
         let _ = mesh.occluded(Vec3A::new(0.1, 0.2, 10.0), -Vec3A::Z, f32::INFINITY);
     }

@@ -108,10 +108,26 @@ pub fn seconds_flag(flag: &str, v: f64) -> Result<Duration> {
     Ok(Duration::from_secs_f64(v))
 }
 
-/// `--threads`, checked.
-pub fn threads_flag(threads: Option<usize>) -> Result<Option<usize>> {
-    match threads {
-        Some(0) => bail!("--threads must be at least 1"),
-        t => Ok(t),
+/// `--threads`, shared by `render`, `converge` and `work`.
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub struct ThreadsArg {
+    /// Render threads [default: all cores; a rank of an MPI job shares its node's cores with
+    /// the node's other worker ranks, or takes Slurm's --cpus-per-task].
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+impl ThreadsArg {
+    /// The count given, checked (at least 1), or `None`.
+    pub fn given(&self) -> Result<Option<usize>> {
+        match self.threads {
+            Some(0) => bail!("--threads must be at least 1"),
+            t => Ok(t),
+        }
+    }
+
+    /// The count given, checked, else every core of this process.
+    pub fn or_all_cores(&self) -> Result<usize> {
+        Ok(self.given()?.unwrap_or_else(crate::os::launch::all_cores))
     }
 }

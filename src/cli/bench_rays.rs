@@ -18,7 +18,7 @@ pub struct BenchRaysArgs {
 pub fn run(a: BenchRaysArgs) -> Result<()> {
     let data = load_mesh(&a.mesh)?;
     let tris = data.triangles.len();
-    let mesh = Mesh::new(data);
+    let mesh = Mesh::new(data)?;
     println!(
         "{{\"renderer\":\"distray\",\"kind\":\"build\",\"triangles\":{tris},\"build_seconds\":{:.6}}}",
         mesh.build_seconds

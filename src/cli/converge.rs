@@ -1,8 +1,7 @@
 //! `distray converge`: a convergence study of a scene, error against run time, as CSV and
 //! optionally an SVG plot.
-use super::args::{SettingsArgs, threads_flag};
+use super::args::{SettingsArgs, ThreadsArg};
 use crate::image::read_image;
-use crate::os::launch;
 use crate::render::Settings;
 use crate::scene::{Camera, load_scene};
 use crate::study::convergence::{ConvergenceRow, Study, log_log_slope, means, study};
@@ -46,9 +45,8 @@ pub struct ConvergeArgs {
     pub progressive: bool,
     #[command(flatten)]
     pub settings: SettingsArgs,
-    /// Render threads [default: all cores].
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
     /// The CSV, one row per render: spp,seconds,rmse,rel_mse,est_rel_mse,integrator,seed and,
     /// for the second of each pair of repeats, pair_rel_mse (half the relMSE between the two).
     #[arg(short, long)]
@@ -65,7 +63,7 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
     if a.repeats == 0 {
         bail!("--repeats must be at least 1");
     }
-    let threads = threads_flag(a.threads)?.unwrap_or_else(launch::all_cores);
+    let threads = a.threads.or_all_cores()?;
     let loaded = load_scene(&a.scene, a.camera.as_deref())?;
     loaded.print_warnings();
     let mut s = Settings::from_scene(&loaded.defaults);

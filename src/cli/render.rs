@@ -1,5 +1,5 @@
 //! `distray render`: in-process, or as an MPI job when started by mpirun or srun.
-use super::args::threads_flag;
+use super::args::ThreadsArg;
 use super::job::{Job, JobArgs};
 use crate::os::launch;
 use anyhow::Result;
@@ -8,14 +8,12 @@ use anyhow::Result;
 pub struct RenderArgs {
     #[command(flatten)]
     pub job: JobArgs,
-    /// Render threads [default: all cores; under MPI, each node's cores shared among its
-    /// worker ranks, or Slurm's --cpus-per-task].
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
 }
 
 pub fn run(a: RenderArgs) -> Result<()> {
-    let threads = threads_flag(a.threads)?;
+    let threads = a.threads.given()?;
     if launch::is_mpi_launch() {
         return super::mpi_run::run(&a.job, threads);
     }

@@ -1,8 +1,7 @@
 //! `distray work`: a TCP worker.
-use super::args::{TcpArgs, seconds_flag, threads_flag};
+use super::args::{TcpArgs, ThreadsArg, seconds_flag};
 use crate::dist::tcp::TcpLink;
 use crate::dist::{FromDisk, run_worker};
-use crate::os::launch;
 use anyhow::{Result, anyhow};
 
 #[derive(clap::Args, Debug)]
@@ -10,9 +9,8 @@ pub struct WorkArgs {
     /// The server's address, HOST:PORT.
     #[arg(long)]
     pub connect: String,
-    /// Render threads [default: all cores].
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub threads: ThreadsArg,
     /// Keep trying to connect for this many seconds (for a server that is still starting).
     #[arg(long, default_value_t = 0.0)]
     pub retry: f64,
@@ -23,7 +21,7 @@ pub struct WorkArgs {
 pub fn run(a: WorkArgs) -> Result<()> {
     // SIGUSR1 and SIGTERM are the server's cue to checkpoint; a worker waits for its Quit.
     let _ = super::job::interrupt_flag();
-    let threads = threads_flag(a.threads)?.unwrap_or_else(launch::all_cores);
+    let threads = a.threads.or_all_cores()?;
     let retry = seconds_flag("--retry", a.retry)?;
     let (config, root) = a.tcp.resolve()?;
     let (tx, rx) = std::sync::mpsc::channel();

@@ -7,11 +7,16 @@ use super::bvh8::{BoxRay, Bvh8, Visit};
 use super::tri_packet::{PACKET, TriPacket};
 use super::triangle::{TriHit, WatertightRay};
 use crate::mesh::MeshData;
+use crate::os::alloc::{self, OutOfMemory};
 use glam::{Vec2, Vec3A};
 use obvhs::aabb::Aabb;
 
 /// Meshes with fewer triangles than this get obvhs's slowest, best build.
 const SLOW_BUILD_BELOW: usize = 100_000;
+/// An upper bound on the build's peak memory per triangle: obvhs's triangles, boxes, Morton
+/// codes, BVH2 and CWBVH nodes, and the packets. Loading and building the 1M-triangle sphere
+/// peaks at 310 MiB resident in all (docs/performance.md), about 310 bytes a triangle.
+const BUILD_BYTES_PER_TRIANGLE: usize = 512;
 
 /// A mesh ready for tracing, shared by all its instances.
 pub struct Mesh {
@@ -53,10 +58,22 @@ impl Mesh {
     }
 
     /// Builds the BVH of `data`. Triangles with zero area are kept out of it.
-    pub fn new(data: MeshData) -> Self {
+    ///
+    /// # Errors
+    /// [`OutOfMemory`] if the build's arrays cannot be allocated. obvhs allocates its own
+    /// arrays infallibly, so the room for them ([`BUILD_BYTES_PER_TRIANGLE`] a triangle) is
+    /// reserved and released first: under an address-space limit (`ulimit -v`) a mesh too
+    /// large for it is an error, not an abort.
+    pub fn new(data: MeshData) -> Result<Self, OutOfMemory> {
         let start = std::time::Instant::now();
-        let mut prims = Vec::with_capacity(data.triangles.len());
-        let mut ids = Vec::with_capacity(data.triangles.len());
+        let n = data.triangles.len();
+        let what = || format!("the BVH of a mesh of {n} triangles");
+        drop(alloc::try_with_capacity::<u8>(
+            n.saturating_mul(BUILD_BYTES_PER_TRIANGLE),
+            what,
+        )?);
+        let mut prims = alloc::try_with_capacity(n, what)?;
+        let mut ids = alloc::try_with_capacity(n, what)?;
         for (i, t) in data.triangles.iter().enumerate() {
             let v = t.map(|k| Vec3A::from(data.positions[k as usize]));
             if (v[1] - v[0]).cross(v[2] - v[0]).length_squared() > 0.0 {
@@ -127,7 +144,7 @@ impl Mesh {
             (bvh, packets, order, leaf_packet, cw.total_aabb)
         };
         let triangles = order.iter().filter(|&&i| i != u32::MAX).count();
-        Mesh {
+        Ok(Mesh {
             data,
             packets,
             leaf_packet,
@@ -136,7 +153,7 @@ impl Mesh {
             bvh,
             bounds,
             build_seconds: start.elapsed().as_secs_f64(),
-        }
+        })
     }
 
     /// Number of triangles in the BVH.

@@ -13,6 +13,7 @@ use std::fmt;
 use std::path::Path;
 
 use super::{ImageError, RgbImage, srgb_decode_f64};
+use crate::os::alloc::{self, OutOfMemory};
 
 /// How the numbers stored in an image file map to linear values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -45,11 +46,28 @@ pub(crate) enum ReadError {
     Empty { width: u32, height: u32 },
     /// The header gives a side larger than the caller's limit.
     TooLarge { width: u32, height: u32 },
+    /// The decoded samples or the texels do not fit in memory.
+    OutOfMemory(OutOfMemory),
+}
+
+/// Why decoding failed once the header was read.
+enum Failure {
+    Decode(::image::ImageError),
+    OutOfMemory(OutOfMemory),
+}
+
+impl From<Failure> for ReadError {
+    fn from(f: Failure) -> Self {
+        match f {
+            Failure::Decode(e) => ReadError::Decode(e),
+            Failure::OutOfMemory(e) => ReadError::OutOfMemory(e),
+        }
+    }
 }
 
 /// Decodes the PNG or JPEG file `path` (recognised by content, else by extension) to linear
 /// RGB in `space`. The size is checked from the header, before any pixel is allocated: a zero
-/// side or one over `max_side` is refused.
+/// side or one over `max_side` is refused, and the buffers are allocated fallibly.
 pub(crate) fn read_file(
     path: &Path,
     space: ColorSpace,
@@ -70,8 +88,7 @@ pub(crate) fn read_file(
     if width > max_side || height > max_side {
         return Err(ReadError::TooLarge { width, height });
     }
-    let image = ::image::DynamicImage::from_decoder(decoder).map_err(ReadError::Decode)?;
-    Ok(to_linear_rgb(image, space))
+    Ok(to_linear_rgb(decoder, space)?)
 }
 
 /// Decodes PNG or JPEG bytes (sRGB) to linear RGB; `path` and `name` only label errors.
@@ -81,49 +98,77 @@ pub(crate) fn decode(
     format: ::image::ImageFormat,
     name: &'static str,
 ) -> Result<RgbImage, ImageError> {
-    let decoded = ::image::load_from_memory_with_format(bytes, format).map_err(|source| {
-        ImageError::Codec {
+    let codec = |source| ImageError::Codec {
+        path: path.to_path_buf(),
+        format: name,
+        operation: "decoding",
+        source,
+    };
+    let mut reader = ::image::ImageReader::with_format(std::io::Cursor::new(bytes), format);
+    reader.no_limits();
+    let decoder = reader.into_decoder().map_err(codec)?;
+    to_linear_rgb(decoder, ColorSpace::Srgb).map_err(|f| match f {
+        Failure::Decode(e) => codec(e),
+        Failure::OutOfMemory(source) => ImageError::OutOfMemory {
             path: path.to_path_buf(),
-            format: name,
-            operation: "decoding",
             source,
-        }
-    })?;
-    Ok(to_linear_rgb(decoded, ColorSpace::Srgb))
+        },
+    })
 }
 
-/// Converts a decoded image to linear RGB, dropping alpha.
-fn to_linear_rgb(image: ::image::DynamicImage, space: ColorSpace) -> RgbImage {
-    use ::image::DynamicImage as D;
-    let (width, height) = (image.width(), image.height());
-    let pixels = match image {
-        D::ImageLuma8(b) => expand(b.as_raw(), 1, &table(255, space)),
-        D::ImageLumaA8(b) => expand(b.as_raw(), 2, &table(255, space)),
-        D::ImageRgb8(b) => expand(b.as_raw(), 3, &table(255, space)),
-        D::ImageRgba8(b) => expand(b.as_raw(), 4, &table(255, space)),
-        D::ImageLuma16(b) => expand(b.as_raw(), 1, &table(65535, space)),
-        D::ImageLumaA16(b) => expand(b.as_raw(), 2, &table(65535, space)),
-        D::ImageRgb16(b) => expand(b.as_raw(), 3, &table(65535, space)),
-        D::ImageRgba16(b) => expand(b.as_raw(), 4, &table(65535, space)),
-        // Float images (not produced by the PNG and JPEG decoders) are taken as normalised.
-        other => {
-            let curve = |c: f32| match space {
-                ColorSpace::Srgb => srgb_decode_f64(f64::from(c.max(0.0))) as f32,
-                ColorSpace::Linear => c,
-            };
-            other
-                .to_rgb32f()
-                .pixels()
-                .map(|p| [curve(p.0[0]), curve(p.0[1]), curve(p.0[2])])
-                .collect()
+/// Decodes the image behind `decoder` into a buffer of its own and converts it to linear RGB,
+/// dropping alpha. Both the decoded samples and the texels are allocated fallibly.
+fn to_linear_rgb(
+    decoder: impl ::image::ImageDecoder,
+    space: ColorSpace,
+) -> Result<RgbImage, Failure> {
+    let (width, height) = decoder.dimensions();
+    let color = decoder.color_type();
+    let oom = Failure::OutOfMemory;
+    let samples = || format!("the decoded samples of a {width}×{height} image");
+    let total = usize::try_from(decoder.total_bytes()).map_err(|_| {
+        oom(OutOfMemory {
+            what: samples(),
+            bytes: decoder.total_bytes(),
+        })
+    })?;
+    let mut raw = alloc::try_filled(total, 0u8, samples).map_err(oom)?;
+    decoder.read_image(&mut raw).map_err(Failure::Decode)?;
+    let n = width as usize * height as usize;
+    let mut pixels = alloc::try_with_capacity(n, || {
+        format!("the linear RGB texels of a {width}×{height} image")
+    })
+    .map_err(oom)?;
+    let channels = usize::from(color.channel_count());
+    // Samples are in native byte order: 1 byte (8-bit), 2 (16-bit) or 4 (float, which the
+    // PNG and JPEG decoders do not produce; taken as normalised).
+    match usize::from(color.bytes_per_pixel()) / channels {
+        1 => {
+            let table = table(255, space);
+            expand(&raw, channels, 1, |b| table[usize::from(b[0])], &mut pixels);
         }
-    };
-    debug_assert_eq!(pixels.len(), width as usize * height as usize);
-    RgbImage {
+        2 => {
+            let table = table(65535, space);
+            let value = |b: &[u8]| table[usize::from(u16::from_ne_bytes([b[0], b[1]]))];
+            expand(&raw, channels, 2, value, &mut pixels);
+        }
+        _ => {
+            let value = |b: &[u8]| {
+                let c = f32::from_ne_bytes([b[0], b[1], b[2], b[3]]);
+                match space {
+                    ColorSpace::Srgb => srgb_decode_f64(f64::from(c.max(0.0))) as f32,
+                    ColorSpace::Linear => c,
+                }
+            };
+            expand(&raw, channels, 4, value, &mut pixels);
+        }
+    }
+    debug_assert_eq!(pixels.len(), n);
+    Ok(RgbImage {
         width,
         height,
         pixels,
-    }
+    })
 }
 
 /// Linear value of every sample value `0..=max`.
@@ -139,20 +184,23 @@ fn table(max: u16, space: ColorSpace) -> Vec<f32> {
         .collect()
 }
 
-/// Turns interleaved samples with `channels` per pixel (1 or 2: gray and alpha; 3 or 4: RGB
-/// and alpha) into linear RGB through `table`.
-fn expand<T: Copy + Into<usize>>(samples: &[T], channels: usize, table: &[f32]) -> Vec<[f32; 3]> {
-    let value = |c: T| table[c.into()];
-    samples
-        .chunks_exact(channels)
-        .map(|p| {
-            if channels < 3 {
-                [value(p[0]); 3]
-            } else {
-                [value(p[0]), value(p[1]), value(p[2])]
-            }
-        })
-        .collect()
+/// Appends to `out` the linear RGB of interleaved samples of `size` bytes with `channels` per
+/// pixel (1 or 2: gray and alpha; 3 or 4: RGB and alpha), each sample mapped by `value`.
+fn expand(
+    raw: &[u8],
+    channels: usize,
+    size: usize,
+    value: impl Fn(&[u8]) -> f32,
+    out: &mut Vec<[f32; 3]>,
+) {
+    out.extend(raw.chunks_exact(channels * size).map(|p| {
+        let c = |i: usize| value(&p[i * size..(i + 1) * size]);
+        if channels < 3 {
+            [c(0); 3]
+        } else {
+            [c(0), c(1), c(2)]
+        }
+    }));
 }
 
 #[cfg(test)]

@@ -138,6 +138,15 @@ pub enum ImageError {
         #[source]
         source: ::exr::error::Error,
     },
+    /// The decoded image does not fit in memory.
+    #[error("{}: {source}", path.display())]
+    OutOfMemory {
+        /// The file.
+        path: PathBuf,
+        /// What needed how much.
+        #[source]
+        source: crate::os::OutOfMemory,
+    },
     /// The `image` crate failed to encode or decode a PNG or JPEG.
     #[error("{}: {format} {operation} failed: {source}", path.display())]
     Codec {

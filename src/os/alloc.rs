@@ -26,6 +26,18 @@ pub fn try_with_capacity<T>(
     Ok(v)
 }
 
+/// Room in `v` for `additional` more elements, or the error naming `what`.
+pub fn try_reserve<T>(
+    v: &mut Vec<T>,
+    additional: usize,
+    what: impl FnOnce() -> String,
+) -> Result<(), OutOfMemory> {
+    v.try_reserve(additional).map_err(|_| OutOfMemory {
+        what: what(),
+        bytes: (v.len().saturating_add(additional) as u64).saturating_mul(size_of::<T>() as u64),
+    })
+}
+
 /// `len` copies of `value`, or the error naming `what`.
 pub fn try_filled<T: Clone>(
     len: usize,

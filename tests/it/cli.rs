@@ -172,29 +172,36 @@ fn diff_compares_renders_and_files() {
     assert!(err.contains("/nonexistent.exr"), "{err}");
 }
 
+/// Renders `scene` under an address-space limit of `kib` KiB; returns the exit code and stderr,
+/// having checked that no image was written and nothing panicked or aborted.
+fn render_under_ulimit(scene: &std::path::Path, kib: u64, args: &[&str]) -> (Option<i32>, String) {
+    let out = temp_dir("ulimit").join("out.png");
+    let mut c = Command::new("sh");
+    c.args(["-c", &format!("ulimit -v {kib} && exec \"$@\""), "sh"])
+        .arg(env!("CARGO_BIN_EXE_distray"))
+        .arg("render")
+        .arg(scene)
+        .args(args)
+        .args(["--spp", "1", "--quiet", "--threads", "1", "-o"])
+        .arg(&out);
+    strip_launcher_env(&mut c);
+    let o = c.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(
+        !err.contains("panicked") && !err.contains("memory allocation"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    (o.status.code(), err)
+}
+
 #[test]
 fn a_frame_too_large_for_memory_is_an_error_not_an_abort() {
     // Under an address-space limit of 8 GB, the film of a 16384×16384 frame (48 bytes a pixel,
     // 12 GiB) cannot be allocated: the render must say so and exit, not abort with a backtrace.
-    let dir = temp_dir("oom");
-    let out = dir.join("big.png");
-    let mut c = Command::new("sh");
-    c.args(["-c", "ulimit -v 8000000 && exec \"$@\"", "sh"])
-        .arg(env!("CARGO_BIN_EXE_distray"))
-        .args([
-            "render",
-            &cornell_path(),
-            "--size",
-            "16384x16384",
-            "--spp",
-            "1",
-        ])
-        .args(["--quiet", "--threads", "1", "-o"])
-        .arg(&out);
-    strip_launcher_env(&mut c);
-    let o = c.output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    let scene = std::path::PathBuf::from(cornell_path());
+    let (code, err) = render_under_ulimit(&scene, 8_000_000, &["--size", "16384x16384"]);
+    assert_eq!(code, Some(1), "{err}");
     assert!(
         err.contains(
             "not enough memory for the film of 16384×16384 pixels: it needs 12.0 GiB \
@@ -202,9 +209,68 @@ fn a_frame_too_large_for_memory_is_an_error_not_an_abort() {
         ),
         "{err}"
     );
+}
+
+#[test]
+fn a_mesh_too_large_for_memory_is_an_error_not_an_abort() {
+    // 4,000,000 triangles (one, repeated: a small file) need 2 GiB of room for their BVH's
+    // build; under a limit of 1 GB the scene says so, and what needed how much.
+    let scene = scene_file(16, 16, 1, &[])
+        .diffuse("m", "[0.5, 0.5, 0.5]")
+        .object("mesh", &["file = \"many.ply\"", "material = \"m\""])
+        .environment("[1, 1, 1]")
+        .text();
+    let path = write_scene("oom-mesh", &scene, &camera([0.0, 0.0, 2.0], [0.0; 3], 60.0));
+    let faces = 4_000_000;
+    let mut ply = format!(
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
+         property float z\nelement face {faces}\nproperty list uchar int vertex_indices\n\
+         end_header\n0 0 0\n1 0 0\n0 1 0\n"
+    );
+    ply.push_str(&"3 0 1 2\n".repeat(faces));
+    std::fs::write(path.with_file_name("many.ply"), ply).unwrap();
+    let (code, err) = render_under_ulimit(&path, 1_000_000, &[]);
+    assert_eq!(code, Some(1), "{err}");
     assert!(
-        !err.contains("panicked") && !err.contains("memory allocation"),
+        err.contains(&format!(
+            "{}: the scene's single-use meshes: not enough memory for the BVH of a mesh of \
+             4000000 triangles: it needs 1.9 GiB (2048000000 bytes)",
+            path.display()
+        )),
         "{err}"
     );
-    assert!(!out.exists());
+}
+
+#[test]
+fn a_texture_too_large_for_memory_is_an_error_naming_the_file() {
+    // A 16384×16384 grey PNG (small on disk: one value) decodes to 256 MiB of samples and 3 GiB
+    // of linear RGB texels. Under an address-space limit of 2.5 GB the texels cannot be
+    // allocated: the render names the file and what needed how much, and does not abort.
+    let scene = scene_file(16, 16, 1, &[])
+        .table(
+            "[textures.huge]",
+            &["type = \"image\"", "file = \"huge.png\""],
+        )
+        .diffuse("m", "\"huge\"")
+        .quad("[-1, -1, 0]", "[2, 0, 0]", "[0, 2, 0]", "m", &[])
+        .environment("[1, 1, 1]")
+        .text();
+    let path = write_scene(
+        "oom-texture",
+        &scene,
+        &camera([0.0, 0.0, 2.0], [0.0; 3], 60.0),
+    );
+    let side = 16384u32;
+    let grey = ::image::GrayImage::from_pixel(side, side, ::image::Luma([128]));
+    grey.save(path.with_file_name("huge.png")).unwrap();
+    drop(grey);
+    let (code, err) = render_under_ulimit(&path, 2_500_000, &[]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains(
+            "huge.png: not enough memory for the linear RGB texels of a 16384×16384 image: \
+             it needs 3.0 GiB (3221225472 bytes)"
+        ),
+        "{err}"
+    );
 }

@@ -652,9 +652,9 @@ fn area_light_touching_a_surface_and_a_thousand_samples() {
     assert_agree((&s, &a), (&sb, &b));
 }
 
-/// Render space is scale-free: the Cornell box scaled by 2^-40, 2^-20, 2^20 and 2^40, with its
-/// camera alike, renders the same bytes as at unit scale (render space's power-of-two scale
-/// undoes the factor exactly).
+/// Render space is scale-free: the Cornell box scaled by powers of two from 2^-40 to 2^40
+/// (small and large, odd and even exponents), with its camera alike, renders the same bytes
+/// as at unit scale (render space's power-of-two scale undoes the factor exactly).
 #[test]
 fn cornell_box_scaled_by_powers_of_two_renders_the_same_bytes() {
     let small = |s: &mut Settings| (s.width, s.height, s.spp) = (32, 32, 4);
@@ -662,7 +662,7 @@ fn cornell_box_scaled_by_powers_of_two_renders_the_same_bytes() {
         |im: &RgbImage| -> Vec<u32> { im.pixels.iter().flatten().map(|v| v.to_bits()).collect() };
     let unit = cornell_transformed("pow2-unit", "", 1.0, 0.0);
     let a = bits(&checked_image("pow2-unit", &unit, small));
-    for k in [-40, -20, 20, 40] {
+    for k in [-40, -29, -20, -7, -3, -1, 1, 2, 5, 10, 11, 20, 33, 40] {
         let s = 2f32.powi(k);
         let tag = format!("pow2-{k}");
         let ops = format!("{{ scale = {:e} }}", s as f64);
@@ -670,6 +670,65 @@ fn cornell_box_scaled_by_powers_of_two_renders_the_same_bytes() {
         let b = bits(&checked_image(&tag, &path, small));
         let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
         assert_eq!(differ, 0, "{tag}: {differ} of {} values differ", a.len());
+    }
+}
+
+/// The point lights, a noise bump map and glass under Whitted are scale-free too: a scene of
+/// them scaled by 2^k (lengths by 2^k, point-light intensities by 4^k, the noise's world
+/// frequency by 2^-k and its bump height by 2^k) renders the same bytes as at k = 0, from
+/// 2^-40 to 2^40. Every number is exact in binary, so the files scale exactly.
+#[test]
+fn lit_bumps_and_glass_scaled_by_powers_of_two_render_the_same_bytes() {
+    let small = |s: &mut Settings| (s.width, s.height, s.spp) = (32, 24, 2);
+    let bits =
+        |im: &RgbImage| -> Vec<u32> { im.pixels.iter().flatten().map(|v| v.to_bits()).collect() };
+    let scene = |k: i32| {
+        let l = |v: f64| format!("{:?}", v * 2f64.powi(k));
+        let v3 = |[x, y, z]: [f64; 3]| format!("[{}, {}, {}]", l(x), l(y), l(z));
+        let i3 = |[r, g, b]: [f64; 3]| {
+            let a = 4f64.powi(k);
+            format!("[{:?}, {:?}, {:?}]", r * a, g * a, b * a)
+        };
+        let text = scene_file(32, 24, 2, &["integrator = \"whitted\"", "max_depth = 6"])
+            .table(
+                "[textures.noise]",
+                &[
+                    "type = \"turbulence\"",
+                    &format!("scale = {:?}", 2.0 * 2f64.powi(-k)),
+                    "octaves = 4",
+                ],
+            )
+            .material(
+                "bumpy",
+                "diffuse",
+                &[
+                    "albedo = [0.75, 0.5, 0.25]",
+                    "bump = \"noise\"",
+                    &format!("bump_strength = {}", l(0.25)),
+                ],
+            )
+            .dielectric("glass", "1.5")
+            .floor("ground", "[0.5, 0.5, 0.5]")
+            .sphere(&v3([0.0, 0.75, 0.0]), &l(0.75), "glass")
+            .sphere(&v3([1.5, 0.5, -1.0]), &l(0.5), "bumpy")
+            .point_light(&v3([-2.0, 3.0, 2.0]), &i3([8.0, 8.0, 8.0]))
+            .point_light(&v3([2.0, 2.5, 1.0]), &i3([4.0, 5.0, 6.0]))
+            .text();
+        let cam = format!(
+            "position = {}\nlook_at = {}\nup = [0, 1, 0]\nfov = 40\n",
+            v3([0.0, 1.0, 4.0]),
+            v3([0.0, 0.75, 0.0])
+        );
+        let tag = format!("pow2-lit{k}");
+        let path = write_scene(&tag, &text, &cam);
+        bits(&checked_image(&tag, &path, small))
+    };
+    let a = scene(0);
+    assert!(a.iter().any(|&v| v != 0), "the scene is lit");
+    for k in [-40, -13, -2, 3, 17, 40] {
+        let b = scene(k);
+        let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+        assert_eq!(differ, 0, "2^{k}: {differ} of {} values differ", a.len());
     }
 }
 

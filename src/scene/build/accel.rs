@@ -14,21 +14,15 @@ impl Builder<'_> {
         info: &mut SceneInfo,
     ) -> Result<Accel, SceneError> {
         if self.parsed.desc.objects.is_empty() {
-            return Err(SceneError::File {
-                path: self.parsed.path.clone(),
-                message: "the scene has no objects: nothing to render".into(),
-            });
+            return Err(self.file_err("the scene has no objects: nothing to render".into()));
         }
         // obvhs's top-level build multiplies box extents into f32 costs: boxes far beyond any
         // real scene overflow them and make it index out of bounds (found by fuzzing).
         if prims.iter().any(|p| !within_range(&top_bounds(&p.shape))) {
-            return Err(SceneError::File {
-                path: self.parsed.path.clone(),
-                message: format!(
-                    "an object reaches beyond ±{:e} of the camera: too far for f32 ray tracing",
-                    crate::mesh::MAX_COORDINATE
-                ),
-            });
+            return Err(self.file_err(format!(
+                "an object reaches beyond ±{:e} of the camera: too far for f32 ray tracing",
+                crate::mesh::MAX_COORDINATE
+            )));
         }
         let accel = Accel::new(prims, planes);
         info.bvh_build_seconds += accel.build_seconds;

@@ -2,6 +2,7 @@
 use super::objects::TopLevel;
 use crate::geometry::{Instance, Mesh, Shape, accel::TopPrim};
 use crate::mesh::MeshData;
+use crate::os::alloc::{self, OutOfMemory};
 use crate::scene::render_scene::SceneInfo;
 use glam::{Affine3A, DAffine3, Vec3, Vec3A};
 use std::sync::Arc;
@@ -17,7 +18,28 @@ impl MergedMesh {
     /// Appends `m`, whose triangles belong to `objects[0]`, or with several objects to
     /// `objects[part of the triangle]`. Its vertices are placed by `xf64` (object to render
     /// space, unrounded) and rounded once; `xf` (the same, rounded) maps its normals.
-    pub fn append(&mut self, m: &MeshData, xf: &Affine3A, xf64: &DAffine3, objects: &[u32]) {
+    ///
+    /// # Errors
+    /// [`OutOfMemory`] if the merged arrays cannot grow by `m`'s.
+    pub fn append(
+        &mut self,
+        m: &MeshData,
+        xf: &Affine3A,
+        xf64: &DAffine3,
+        objects: &[u32],
+    ) -> Result<(), OutOfMemory> {
+        let (v, t) = (m.positions.len(), m.triangles.len());
+        let what = || format!("merging a mesh of {v} vertices and {t} triangles");
+        let d = &mut self.data;
+        alloc::try_reserve(&mut d.positions, v, what)?;
+        if m.normals.is_some() {
+            alloc::try_reserve(d.normals.get_or_insert_with(Vec::new), v, what)?;
+        }
+        if m.uvs.is_some() {
+            alloc::try_reserve(d.uvs.get_or_insert_with(Vec::new), v, what)?;
+        }
+        alloc::try_reserve(&mut d.triangles, t, what)?;
+        alloc::try_reserve(&mut self.objects, t, what)?;
         let base = self.data.positions.len() as u32;
         self.data.positions.extend(
             m.positions
@@ -53,17 +75,21 @@ impl MergedMesh {
                 .objects
                 .extend(std::iter::repeat_n(objects[0], m.triangles.len())),
         }
+        Ok(())
     }
 }
 
 impl TopLevel {
     /// Builds each non-empty merged mesh and adds it as a top-level primitive.
-    pub(super) fn add_merged(&mut self, info: &mut SceneInfo) {
+    ///
+    /// # Errors
+    /// [`OutOfMemory`] if a merged mesh's BVH cannot be built.
+    pub(super) fn add_merged(&mut self, info: &mut SceneInfo) -> Result<(), OutOfMemory> {
         for m in std::mem::take(&mut self.merged) {
             if m.data.triangles.is_empty() {
                 continue;
             }
-            let mesh = Mesh::new(m.data);
+            let mesh = Mesh::new(m.data)?;
             info.distinct_meshes += 1;
             info.unique_triangles += mesh.triangle_count();
             info.instanced_triangles += mesh.triangle_count();
@@ -79,5 +105,6 @@ impl TopLevel {
                 object,
             });
         }
+        Ok(())
     }
 }

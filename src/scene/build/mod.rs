@@ -39,8 +39,8 @@ pub struct LoadedScene {
     pub origin: Vec3,
     /// The camera's world position as read (f64), which the scene's points are measured from.
     pub origin_f64: DVec3,
-    /// Render-space lengths per world length: a power of two, 1 unless the camera is nearer
-    /// than 2^-10 or farther than 2^10 from its `look_at` point (see [`render_scale`]).
+    /// Render-space lengths per world length: the power of two that puts the camera between
+    /// 1 and 2 from its `look_at` point (see [`render_scale`]).
     pub scale: f64,
     pub scene_path: PathBuf,
     pub camera_path: PathBuf,
@@ -155,17 +155,19 @@ fn finish_load(
     })
 }
 
-/// Render space's scale for a camera `distance` from its `look_at` point: a power of two, 1
-/// while the distance is in [2^-10, 2^10), else 2^-20n for the n that brings it there. A scene
-/// scaled by 2^20n (camera alike) thus has the same render space, exactly, as at unit scale
-/// (so the same image, bit for bit), and a scene of any size renders with its numbers near 1.
-/// The exponent is read from the bits, so the choice is exact at every power of two.
+/// Render space's scale for a camera `distance` from its `look_at` point: the power of two
+/// that brings the distance into [1, 2). A scene scaled by any power of two (camera and
+/// lights alike) thus has the same render space, exactly, as at unit scale, so the same image
+/// bit for bit, and every scene renders with its numbers near 1, where the few absolute
+/// constants (the ray offset near the origin, the bump step) are sized. The exponent is read
+/// from the bits, so the choice is exact at every power of two; a distance of zero, or one
+/// too small to be normal, keeps scale 1.
 pub fn render_scale(distance: f64) -> f64 {
     if !distance.is_normal() {
         return 1.0;
     }
     let exponent = ((distance.to_bits() >> 52) & 0x7ff) as i32 - 1023;
-    2f64.powi(-20 * (exponent + 10).div_euclid(20))
+    2f64.powi(-exponent)
 }
 
 /// `(p - origin) · scale`, rounded once (computed in f64).
@@ -235,6 +237,14 @@ impl<'a> Builder<'a> {
         self.parsed.error_at(spanned.span(), msg)
     }
 
+    /// An error about the scene file as a whole.
+    fn file_err(&self, message: String) -> SceneError {
+        SceneError::File {
+            path: self.parsed.path.clone(),
+            message,
+        }
+    }
+
     /// The stages, in order.
     fn build(&mut self) -> Result<Scene, SceneError> {
         let mut info = SceneInfo::default();
@@ -244,7 +254,8 @@ impl<'a> Builder<'a> {
         self.report_repairs(&meshes, &mut info);
         self.assets.extend(self.textures.files.iter().cloned());
         let mut top = self.objects(&mut meshes, &palette, &materials, &mut info)?;
-        top.add_merged(&mut info);
+        top.add_merged(&mut info)
+            .map_err(|e| self.file_err(format!("the scene's single-use meshes: {e}")))?;
         self.point_lights(&mut top.lights, &mut info)?;
         let environment = self.environment(&mut info)?;
         let accel = self.accel(top.prims, top.planes, &mut info)?;

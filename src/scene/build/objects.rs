@@ -301,7 +301,8 @@ impl Builder<'_> {
             let mesh = match top.shared.get(path) {
                 Some(m) => m.clone(),
                 None => {
-                    let m = Arc::new(Mesh::new(slot.data.take().expect("loaded once")));
+                    let data = slot.data.take().expect("loaded once");
+                    let m = Arc::new(Mesh::new(data).map_err(|e| self.mesh_oom(item.o, path, e))?);
                     info.distinct_meshes += 1;
                     info.instanced_meshes += 1;
                     info.unique_triangles += m.triangle_count();
@@ -325,9 +326,28 @@ impl Builder<'_> {
         } else {
             let data = slot.data.take().expect("single users take their data");
             let k = data.normals.is_some() as usize + 2 * data.uvs.is_some() as usize;
-            top.merged[k].append(&data, &xf, &item.xf64, &part_objects);
+            top.merged[k]
+                .append(&data, &xf, &item.xf64, &part_objects)
+                .map_err(|e| self.mesh_oom(item.o, path, e))?;
         }
         Ok(emitter)
+    }
+
+    /// The error of mesh object `o` (of the file `path`) that ran out of memory.
+    fn mesh_oom(
+        &self,
+        o: &Spanned<ObjectDesc>,
+        path: &Path,
+        source: crate::os::OutOfMemory,
+    ) -> SceneError {
+        SceneError::Mesh {
+            path: self.parsed.path.clone(),
+            line: crate::scene::error::line_of(&self.parsed.text, o.span().start),
+            source: crate::mesh::MeshError::OutOfMemory {
+                path: path.to_path_buf(),
+                source,
+            },
+        }
     }
 
     /// Rejects keys that do not apply to the object's type.

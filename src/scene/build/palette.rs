@@ -143,7 +143,17 @@ impl Builder<'_> {
                 }
                 NormalMod::Map(i)
             }
-            NormalDesc::Bump(t, s) => NormalMod::Bump(tex(t, ColorSpace::Linear)?, *s),
+            NormalDesc::Bump(t, s) => {
+                let i = tex(t, ColorSpace::Linear)?;
+                // A noise texture's height is per world length, and the bend differentiates
+                // it in render space: its strength scales as a length. UV heights do not.
+                let world = matches!(
+                    pal.textures[i as usize],
+                    Texture::Turbulence { .. } | Texture::Marble { .. }
+                );
+                let strength = if world { *s * self.scale as f32 } else { *s };
+                NormalMod::Bump(i, strength)
+            }
         };
         if normals != NormalMod::None {
             info.normal_maps += 1;

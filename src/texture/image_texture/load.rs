@@ -40,6 +40,7 @@ pub(super) fn load_named(
             width,
             height,
         },
+        ReadError::OutOfMemory(source) => TextureError::OutOfMemory { path, source },
     })?;
     Ok(ImageTexture {
         width: image.width,
@@ -91,6 +92,14 @@ pub enum TextureError {
         /// Height in the file's header.
         height: u32,
     },
+    /// The decoded image does not fit in memory: the message says what needed how much.
+    #[error("{}: {source}", path.display())]
+    OutOfMemory {
+        /// The file, as given.
+        path: PathBuf,
+        /// The allocation that failed.
+        source: crate::os::OutOfMemory,
+    },
 }
 
 impl TextureError {
@@ -100,7 +109,8 @@ impl TextureError {
             TextureError::Io { path, .. }
             | TextureError::Decode { path, .. }
             | TextureError::TooLarge { path, .. }
-            | TextureError::Empty { path, .. } => path,
+            | TextureError::Empty { path, .. }
+            | TextureError::OutOfMemory { path, .. } => path,
         }
     }
 }
