@@ -26,7 +26,8 @@ pub enum NormalMod {
     Bump(u32, f32),
 }
 
-/// The step of the bump map's finite differences, in UV and in world units.
+/// The step of the bump map's finite differences, in UV and in render-space units (render
+/// space puts the camera 1 to 2 from its look-at point, so the step is scale-free).
 const BUMP_STEP: f32 = 1e-3;
 /// How much a bent normal must face the viewer, at least (a cosine).
 const MIN_FACING: f32 = 0.01;
