@@ -15,7 +15,7 @@ pub fn run(_: &JobArgs, _: Option<usize>) -> Result<()> {
 pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
     use super::job::Job;
     use crate::dist::mpi::Mpi;
-    use crate::dist::transport::ServerTransport;
+    use crate::dist::transport::Peers;
     use crate::dist::{FromDisk, Message, WorkerError, run_worker, serve};
     use crate::os::launch;
 

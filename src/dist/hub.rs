@@ -1,7 +1,7 @@
 //! The server side shared by the channel-driven transports (local and TCP): connection
 //! threads post events to one channel, and the server loop blocks on it.
 use super::protocol::Message;
-use super::transport::{PeerId, ServerEvent, Traffic, TransportError};
+use super::transport::{PeerId, Peers, ServerEvent, Traffic, TransportError};
 use std::collections::HashMap;
 use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender};
 use std::time::{Duration, Instant};
@@ -52,8 +52,21 @@ impl<S: PeerSender> Hub<S> {
         )
     }
 
+    /// Sends `Quit` to every peer whose arrival is still queued, without blocking.
+    pub fn quit_latecomers(&mut self) {
+        while let Ok(ev) = self.rx.try_recv() {
+            if let HubEvent::Joined { mut sender, .. } = ev {
+                let _ = sender.send(&Message::Quit);
+                sender.close();
+            }
+        }
+    }
+}
+
+/// The channel's events, each peer's sender and the bytes both ways.
+impl<S: PeerSender> Peers for Hub<S> {
     /// Blocks on the channel, for at most `timeout` if given; no polling.
-    pub fn next_event(
+    fn next_event(
         &mut self,
         timeout: Option<Duration>,
     ) -> Result<Option<ServerEvent>, TransportError> {
@@ -93,7 +106,7 @@ impl<S: PeerSender> Hub<S> {
         }
     }
 
-    pub fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError> {
+    fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError> {
         let sender = self
             .peers
             .get_mut(&peer)
@@ -103,23 +116,13 @@ impl<S: PeerSender> Hub<S> {
         Ok(())
     }
 
-    pub fn drop_peer(&mut self, peer: PeerId) {
+    fn drop_peer(&mut self, peer: PeerId) {
         if let Some(mut s) = self.peers.remove(&peer) {
             s.close();
         }
     }
 
-    /// Sends `Quit` to every peer whose arrival is still queued, without blocking.
-    pub fn quit_latecomers(&mut self) {
-        while let Ok(ev) = self.rx.try_recv() {
-            if let HubEvent::Joined { mut sender, .. } = ev {
-                let _ = sender.send(&Message::Quit);
-                sender.close();
-            }
-        }
-    }
-
-    pub fn traffic(&self) -> Traffic {
+    fn traffic(&self) -> Traffic {
         self.traffic
     }
 }

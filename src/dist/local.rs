@@ -3,9 +3,7 @@
 //! one, and tests use it to run several workers in one process.
 use super::hub::{Hub, HubEvent, PeerSender};
 use super::protocol::Message;
-use super::transport::{
-    PeerId, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
-};
+use super::transport::{PeerId, ServerTransport, TransportError, WorkerEvent, WorkerLink};
 use std::sync::mpsc::{Receiver, Sender};
 
 impl PeerSender for Sender<WorkerEvent> {
@@ -69,6 +67,7 @@ impl Default for LocalServer {
 }
 
 impl ServerTransport for LocalServer {
+    type Peers = Hub<Sender<WorkerEvent>>;
     fn name(&self) -> &'static str {
         "local"
     }
@@ -78,20 +77,8 @@ impl ServerTransport for LocalServer {
     fn open_membership(&self) -> bool {
         false
     }
-    fn next_event(
-        &mut self,
-        timeout: Option<std::time::Duration>,
-    ) -> Result<Option<ServerEvent>, TransportError> {
-        self.hub.next_event(timeout)
-    }
-    fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError> {
-        self.hub.send(peer, msg)
-    }
-    fn drop_peer(&mut self, peer: PeerId) {
-        self.hub.drop_peer(peer)
-    }
-    fn traffic(&self) -> Traffic {
-        self.hub.traffic()
+    fn peers(&mut self) -> &mut Self::Peers {
+        &mut self.hub
     }
 }
 
@@ -109,12 +96,6 @@ impl WorkerLink for LocalLink {
                 msg: msg.clone(),
                 bytes: msg.encoded_len(),
             })
-            .map_err(|_| TransportError::Gone("the server has ended".into()))
-    }
-
-    fn next_event(&mut self, inbox: &Receiver<WorkerEvent>) -> Result<WorkerEvent, TransportError> {
-        inbox
-            .recv()
             .map_err(|_| TransportError::Gone("the server has ended".into()))
     }
 }

@@ -16,7 +16,7 @@
 //! Every call here goes through rsmpi's safe API; this module contains no `unsafe`.
 use super::protocol::{Kind, Message};
 use super::transport::{
-    PeerId, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
+    PeerId, Peers, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
 };
 use crate::os::host;
 use mpi::Threading;
@@ -183,6 +183,7 @@ fn cpu_split() -> (f64, f64) {
 }
 
 impl ServerTransport for MpiServer<'_> {
+    type Peers = Self;
     fn name(&self) -> &'static str {
         "mpi"
     }
@@ -192,6 +193,19 @@ impl ServerTransport for MpiServer<'_> {
     fn open_membership(&self) -> bool {
         false
     }
+    fn peers(&mut self) -> &mut Self {
+        self
+    }
+    /// The rest of the process (the MPI library's own threads): rank 0 does nothing else, so
+    /// with the loop's thread this is the process's CPU time, as getrusage would count it.
+    fn helper_cpu_seconds(&self) -> f64 {
+        let (p, t) = cpu_split();
+        ((p - self.cpu_start.0) - (t - self.cpu_start.1)).max(0.0)
+    }
+}
+
+/// Rank 0 receives from any rank and sends to one.
+impl Peers for MpiServer<'_> {
     fn next_event(
         &mut self,
         timeout: Option<Duration>,
@@ -242,12 +256,6 @@ impl ServerTransport for MpiServer<'_> {
     }
     fn traffic(&self) -> Traffic {
         self.traffic
-    }
-    /// The rest of the process (the MPI library's own threads): rank 0 does nothing else, so
-    /// with the loop's thread this is the process's CPU time, as getrusage would count it.
-    fn helper_cpu_seconds(&self) -> f64 {
-        let (p, t) = cpu_split();
-        ((p - self.cpu_start.0) - (t - self.cpu_start.1)).max(0.0)
     }
 }
 

@@ -3,7 +3,7 @@
 //! It answers each new worker with `Load`, keeps every ready worker at least two tasks ahead
 //! (two per render thread), checks each `Traced` against what that worker was given, adds it to
 //! the film and sends `Quit` to everyone when the frame is done. It blocks in
-//! [`ServerTransport::next_event`] between events and does nothing else, so its CPU cost is the
+//! [`Peers::next_event`] between events and does nothing else, so its CPU cost is the
 //! cost of the messages.
 pub use super::checkpoint::CheckpointPlan;
 use super::checkpoint::{Checkpoint, CheckpointError, Checkpointer, Written};
@@ -15,7 +15,7 @@ use super::schedule::Scheduler;
 use super::start::{Before, Start};
 pub use super::timeout::MIN_TASK_TIMEOUT;
 use super::timeout::TaskTimeout;
-use super::transport::{PeerId, ServerEvent, ServerTransport};
+use super::transport::{PeerId, Peers, ServerEvent, ServerTransport};
 pub use super::validate::MAX_WORKER_THREADS;
 use super::validate::{check_loaded, check_traced};
 use crate::image::diff::REL_MSE_EPSILON as REL_EPSILON;
@@ -186,7 +186,7 @@ pub fn serve<T: ServerTransport>(
     // Everyone is told to stop, whatever the outcome.
     let ids: Vec<PeerId> = server.peers.keys().copied().collect();
     for id in ids {
-        let _ = server.transport.send(id, &Message::Quit);
+        let _ = server.transport.peers().send(id, &Message::Quit);
     }
     server.transport.finish();
     result?;
@@ -204,7 +204,7 @@ pub fn serve<T: ServerTransport>(
     report.workers = server.departed;
     let took_part = report.workers.iter().filter(|w| w.tasks > 0).count();
     report.ranks = server.transport.ranks().unwrap_or(1 + took_part);
-    let traffic = server.transport.traffic();
+    let traffic = server.transport.peers().traffic();
     report.bytes_sent = traffic.sent;
     report.bytes_received = traffic.received;
     report.server_cpu_seconds =
@@ -235,7 +235,7 @@ impl<T: ServerTransport> Server<'_, T> {
                 waiting_said = true;
             }
             let wake = self.wake_in();
-            match self.transport.next_event(wake)? {
+            match self.transport.peers().next_event(wake)? {
                 None => {}
                 Some(ServerEvent::Joined { peer, name }) => {
                     waiting_said = false;
@@ -243,6 +243,7 @@ impl<T: ServerTransport> Server<'_, T> {
                     self.peers.insert(peer, Peer::new(name));
                     if let Err(e) = self
                         .transport
+                        .peers()
                         .send(peer, &Message::Load(Box::new(self.load.clone())))
                     {
                         self.drop_peer(peer, &format!("cannot send Load: {e}"));
@@ -481,7 +482,7 @@ impl<T: ServerTransport> Server<'_, T> {
                 self.fill(peer);
             }
             Message::Failed { reason } => {
-                let _ = self.transport.send(peer, &Message::Quit);
+                let _ = self.transport.peers().send(peer, &Message::Quit);
                 self.drop_peer(peer, &reason);
             }
             other => {
@@ -563,7 +564,7 @@ impl<T: ServerTransport> Server<'_, T> {
                 p.last_heard = now;
             }
             p.in_flight.insert(task.id, InFlight { task, sent: now });
-            if let Err(e) = self.transport.send(peer, &msg) {
+            if let Err(e) = self.transport.peers().send(peer, &msg) {
                 self.drop_peer(peer, &format!("cannot send a task: {e}"));
                 return;
             }
@@ -583,7 +584,7 @@ impl<T: ServerTransport> Server<'_, T> {
 
     /// A peer that broke the protocol or failed: dropped, with its tasks back in the queue.
     fn drop_peer(&mut self, peer: PeerId, why: &str) {
-        self.transport.drop_peer(peer);
+        self.transport.peers().drop_peer(peer);
         self.lost(peer, why);
     }
 

@@ -16,15 +16,13 @@ use super::handshake::{MAX_HANDSHAKE_FRAME, ServerHandshake, WorkerHandshake};
 use super::hub::{Hub, HubEvent, PeerSender};
 use super::protocol::{DEFAULT_MAX_FRAME, Message};
 use super::token::Token;
-use super::transport::{
-    PeerId, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
-};
+use super::transport::{PeerId, ServerTransport, TransportError, WorkerEvent, WorkerLink};
 use crate::os::host;
 use std::io::{self, BufRead, BufReader, Read};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::mpsc::{Receiver, Sender};
+use std::sync::mpsc::Sender;
 use std::time::{Duration, Instant};
 
 /// Most connections allowed in their handshake at once; more are closed on arrival.
@@ -339,6 +337,7 @@ fn read_loop(peer: PeerId, reader: Timed, tx: &Sender<HubEvent<TcpPeer>>, shared
 }
 
 impl ServerTransport for TcpServer {
+    type Peers = Hub<TcpPeer>;
     fn name(&self) -> &'static str {
         "tcp"
     }
@@ -348,20 +347,8 @@ impl ServerTransport for TcpServer {
     fn open_membership(&self) -> bool {
         true
     }
-    fn next_event(
-        &mut self,
-        timeout: Option<Duration>,
-    ) -> Result<Option<ServerEvent>, TransportError> {
-        self.hub.next_event(timeout)
-    }
-    fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError> {
-        self.hub.send(peer, msg)
-    }
-    fn drop_peer(&mut self, peer: PeerId) {
-        self.hub.drop_peer(peer)
-    }
-    fn traffic(&self) -> Traffic {
-        self.hub.traffic()
+    fn peers(&mut self) -> &mut Self::Peers {
+        &mut self.hub
     }
     fn finish(&mut self) {
         self.stop_accepting();
@@ -493,11 +480,6 @@ impl WorkerLink for TcpLink {
     fn send(&mut self, msg: &Message) -> Result<(), TransportError> {
         write_message(&mut self.stream, msg)?;
         Ok(())
-    }
-    fn next_event(&mut self, inbox: &Receiver<WorkerEvent>) -> Result<WorkerEvent, TransportError> {
-        inbox
-            .recv()
-            .map_err(|_| TransportError::Gone("the inbox closed".into()))
     }
 }
 

@@ -46,8 +46,11 @@ pub struct Traffic {
     pub received: u64,
 }
 
-/// The server's side: one event stream from every worker, and a way to answer each.
+/// The server's side: its [`Peers`], and what the server loop needs to know of the transport.
 pub trait ServerTransport {
+    /// What carries the messages: the transport itself (MPI), or the
+    /// [`Hub`](super::hub::Hub) that the channel-driven transports (local, TCP) share.
+    type Peers: Peers;
     /// `"local"`, `"tcp"` or `"mpi"`.
     fn name(&self) -> &'static str;
     /// Processes in the job, server included, when the transport fixes them (MPI's world,
@@ -57,16 +60,8 @@ pub trait ServerTransport {
     /// Whether workers can still join: if so, a server left with no worker waits for one
     /// instead of failing.
     fn open_membership(&self) -> bool;
-    /// Blocks until something happens, or for at most `timeout`: `None` then.
-    fn next_event(
-        &mut self,
-        timeout: Option<Duration>,
-    ) -> Result<Option<ServerEvent>, TransportError>;
-    /// Sends one message; an error means the peer is gone.
-    fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError>;
-    /// Forgets a peer (closing its connection where there is one).
-    fn drop_peer(&mut self, peer: PeerId);
-    fn traffic(&self) -> Traffic;
+    /// The workers' event stream and their senders.
+    fn peers(&mut self) -> &mut Self::Peers;
     /// Called once the render is over and every known peer was sent `Quit`: stop accepting,
     /// and send `Quit` to peers that joined too late to be seen.
     fn finish(&mut self) {}
@@ -78,6 +73,20 @@ pub trait ServerTransport {
     fn refused_connections(&self) -> u64 {
         0
     }
+}
+
+/// The server's peers: one event stream from every worker, and a way to answer each.
+pub trait Peers {
+    /// Blocks until something happens, or for at most `timeout`: `None` then.
+    fn next_event(
+        &mut self,
+        timeout: Option<Duration>,
+    ) -> Result<Option<ServerEvent>, TransportError>;
+    /// Sends one message; an error means the peer is gone.
+    fn send(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError>;
+    /// Forgets a peer (closing its connection where there is one).
+    fn drop_peer(&mut self, peer: PeerId);
+    fn traffic(&self) -> Traffic;
 }
 
 /// What a worker's main thread waits for.
@@ -96,6 +105,11 @@ pub enum WorkerEvent {
 pub trait WorkerLink {
     fn send(&mut self, msg: &Message) -> Result<(), TransportError>;
     /// Blocks until the server sends something or a render thread posts to `inbox`.
-    /// Channel-based links have their reader thread post server messages to `inbox` too.
-    fn next_event(&mut self, inbox: &Receiver<WorkerEvent>) -> Result<WorkerEvent, TransportError>;
+    /// Channel-based links (local, TCP) have the server's messages posted to `inbox` too, so
+    /// they keep this default: the next event in `inbox`.
+    fn next_event(&mut self, inbox: &Receiver<WorkerEvent>) -> Result<WorkerEvent, TransportError> {
+        inbox
+            .recv()
+            .map_err(|_| TransportError::Gone("the inbox closed".into()))
+    }
 }
