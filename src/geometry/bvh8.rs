@@ -118,38 +118,37 @@ impl Bvh8 {
     /// `leaf(index, tmax)` tests the primitives of `self.leaves[index]`; see [`Visit`].
     #[inline(always)]
     pub fn traverse<F: FnMut(u32, f32) -> Visit>(&self, ray: &BoxRay, tmax: f32, leaf: F) {
-        if self.nodes.is_empty() {
-            return;
-        }
-        // Small trees get a small stack, so that its initialisation costs next to nothing.
-        if self.stack_size <= 16 {
-            self.traverse_in::<F, true>(&mut [(0, 0.0); 16], ray, tmax, leaf)
-        } else if self.stack_size <= 32 {
-            self.traverse_in::<F, true>(&mut [(0, 0.0); 32], ray, tmax, leaf)
-        } else if self.stack_size <= 256 {
-            self.traverse_in::<F, true>(&mut [(0, 0.0); 256], ray, tmax, leaf)
-        } else {
-            let mut stack = vec![(0, 0.0); self.stack_size];
-            self.traverse_in::<F, true>(&mut stack, ray, tmax, leaf)
-        }
+        self.traverse_sized::<F, true>(ray, tmax, leaf)
     }
 
     /// As [`Bvh8::traverse`], for queries that stop at any hit: children are visited in slot
     /// order, without sorting.
     #[inline(always)]
     pub fn traverse_any<F: FnMut(u32, f32) -> Visit>(&self, ray: &BoxRay, tmax: f32, leaf: F) {
+        self.traverse_sized::<F, false>(ray, tmax, leaf)
+    }
+
+    /// [`Bvh8::traverse_in`] on a stack of the tree's size: small trees get a small stack, so
+    /// that its initialisation costs next to nothing.
+    #[inline(always)]
+    fn traverse_sized<F: FnMut(u32, f32) -> Visit, const SORT: bool>(
+        &self,
+        ray: &BoxRay,
+        tmax: f32,
+        leaf: F,
+    ) {
         if self.nodes.is_empty() {
             return;
         }
         if self.stack_size <= 16 {
-            self.traverse_in::<F, false>(&mut [(0, 0.0); 16], ray, tmax, leaf)
+            self.traverse_in::<F, SORT>(&mut [(0, 0.0); 16], ray, tmax, leaf)
         } else if self.stack_size <= 32 {
-            self.traverse_in::<F, false>(&mut [(0, 0.0); 32], ray, tmax, leaf)
+            self.traverse_in::<F, SORT>(&mut [(0, 0.0); 32], ray, tmax, leaf)
         } else if self.stack_size <= 256 {
-            self.traverse_in::<F, false>(&mut [(0, 0.0); 256], ray, tmax, leaf)
+            self.traverse_in::<F, SORT>(&mut [(0, 0.0); 256], ray, tmax, leaf)
         } else {
             let mut stack = vec![(0, 0.0); self.stack_size];
-            self.traverse_in::<F, false>(&mut stack, ray, tmax, leaf)
+            self.traverse_in::<F, SORT>(&mut stack, ray, tmax, leaf)
         }
     }
 
