@@ -5,12 +5,13 @@
 //! along the direction (a mesh point hidden behind another triangle is still sampled: the
 //! shadow ray, not the sampler, handles visibility). Samples the emitter does not return
 //! (its back faces) are the lost mass the test accounts for.
+use super::LightSample;
 use super::area::{AreaLight, EmitterShape};
 use super::distribution::Distribution1D;
 use crate::math::Rgb;
-use crate::math::chi2::{Binning, Pcg32, chi2_quantile, chi2_test, sidak};
+use crate::math::chi2::{Binning, Pcg32, chi2_test, sidak};
 use crate::math::frame::Frame;
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 
 /// Every front-facing intersection of the ray `o + t·d`, `t > 0`, with the emitter, as
 /// (t, |cos_l|).
@@ -79,14 +80,20 @@ fn hits(light: &AreaLight, o: Vec3, d: Vec3) -> Vec<(f32, f32)> {
     out
 }
 
+/// The samples that `light` returns of `n` taken from `p` with the stream `rng`.
+fn draw(
+    light: &AreaLight,
+    p: Vec3,
+    n: usize,
+    mut rng: Pcg32,
+) -> impl Iterator<Item = LightSample> + '_ {
+    (0..n).filter_map(move |_| light.sample(p, rng.next_vec2()))
+}
+
 fn check(name: &str, light: &AreaLight, p_ref: Vec3, towards: Vec3, alpha: f64) {
     let n = 400_000;
-    let mut rng = Pcg32::new(0x5eed, 7);
-    let samples: Vec<Vec3> = (0..n)
-        .filter_map(|_| {
-            let u = Vec2::new(rng.next_f32(), rng.next_f32());
-            light.sample(p_ref, u).map(|s| s.wi)
-        })
+    let samples: Vec<Vec3> = draw(light, p_ref, n, Pcg32::new(0x5eed, 7))
+        .map(|s| s.wi)
         .collect();
     let frame = Frame::from_normal((towards - p_ref).normalize());
     let mut pdf = |w: Vec3| {
@@ -96,16 +103,7 @@ fn check(name: &str, light: &AreaLight, p_ref: Vec3, towards: Vec3, alpha: f64) 
             .sum::<f64>()
     };
     let t = chi2_test(Binning::Lobe(frame), (24, 24), &samples, n, &mut pdf, 8);
-    println!(
-        "{name}: stat {:.1} dof {} p {:.3} (reject above {:.1}); expected {:.0} observed {}",
-        t.stat,
-        t.dof,
-        t.p_value,
-        chi2_quantile(1.0 - alpha, t.dof),
-        t.expected_total,
-        t.observed_total
-    );
-    assert!(t.passes(alpha), "{name}: {t:?}");
+    t.assert_passes(name, alpha);
 }
 
 fn quad() -> AreaLight {
@@ -203,12 +201,8 @@ fn check_sphere_points(light: &AreaLight, alpha: f64) {
         unreachable!()
     };
     let n = 400_000;
-    let mut rng = Pcg32::new(0x5eed, 8);
-    let normals: Vec<Vec3> = (0..n)
-        .filter_map(|_| {
-            let u = Vec2::new(rng.next_f32(), rng.next_f32());
-            light.sample(Vec3::ZERO, u).map(|s| s.n)
-        })
+    let normals: Vec<Vec3> = draw(light, Vec3::ZERO, n, Pcg32::new(0x5eed, 8))
+        .map(|s| s.n)
         .collect();
     let axis = (Vec3::ZERO - center).normalize();
     let frame = Frame::from_normal(axis);
@@ -223,11 +217,7 @@ fn check_sphere_points(light: &AreaLight, alpha: f64) {
         }
     };
     let t = chi2_test(Binning::CosTheta, (20, 24), &local, n, &mut pdf, 8);
-    println!(
-        "sphere points: stat {:.1} dof {} p {:.3}; expected {:.0} observed {}",
-        t.stat, t.dof, t.p_value, t.expected_total, t.observed_total
-    );
-    assert!(t.passes(alpha), "sphere: {t:?}");
+    t.assert_passes("sphere points", alpha);
 }
 
 /// Negative control: quad samples against the density of a slightly larger quad fail.
@@ -256,12 +246,8 @@ fn a_wrong_density_is_rejected() {
     )
     .unwrap();
     let n = 400_000;
-    let mut rng = Pcg32::new(3, 9);
-    let samples: Vec<Vec3> = (0..n)
-        .filter_map(|_| {
-            let u = Vec2::new(rng.next_f32(), rng.next_f32());
-            light.sample(Vec3::ZERO, u).map(|s| s.wi)
-        })
+    let samples: Vec<Vec3> = draw(&light, Vec3::ZERO, n, Pcg32::new(3, 9))
+        .map(|s| s.wi)
         .collect();
     let frame = Frame::from_normal(Vec3::new(0.1, 1.0, 0.3).normalize());
     let mut pdf = |w: Vec3| {

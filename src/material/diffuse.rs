@@ -173,11 +173,7 @@ mod tests {
                 &mut |wi| m.pdf(wo, wi) as f64,
                 4,
             );
-            println!(
-                "diffuse chi2 wo={wo}: stat {:.1} dof {} p {:.3}",
-                r.stat, r.dof, r.p_value
-            );
-            assert!(r.passes(alpha), "wo {wo}: {r:?}");
+            r.assert_passes(&format!("diffuse chi2 wo={wo}"), alpha);
         }
     }
 

@@ -161,7 +161,7 @@ impl Metal {
 mod tests {
     use super::*;
     use crate::material::{Material, same_side};
-    use crate::math::chi2::{Binning, Pcg32, chi2_quantile, chi2_test, integrate_cells, sidak};
+    use crate::math::chi2::{Binning, Pcg32, chi2_test, integrate_cells, sidak};
     use crate::math::frame::Frame;
 
     const ROUGHNESS: [f32; 3] = [0.05, 0.3, 1.0];
@@ -287,18 +287,7 @@ mod tests {
                 ("lobe", Binning::Lobe(lobe_frame(wo)), (20, 20)),
             ] {
                 let t = chi2_test(binning, res, &samples, n, &mut |wi| m.pdf(wo, wi) as f64, 8);
-                println!(
-                    "metal chi2 r={r} wo.z={:+.3} {name}: stat {:.1} dof {} p {:.3} \
-                     (reject above {:.1}); expected {:.0} observed {}",
-                    wo.z,
-                    t.stat,
-                    t.dof,
-                    t.p_value,
-                    chi2_quantile(1.0 - alpha, t.dof),
-                    t.expected_total,
-                    t.observed_total
-                );
-                assert!(t.passes(alpha), "r {r} wo {wo} {name}: {t:?}");
+                t.assert_passes(&format!("metal chi2 r={r} wo={wo} {name}"), alpha);
             }
         }
     }
@@ -320,10 +309,7 @@ mod tests {
             &mut |wi| b.pdf(wo, wi) as f64,
             8,
         );
-        println!(
-            "metal negative control: stat {:.1} dof {} p {:e}",
-            t.stat, t.dof, t.p_value
-        );
+        println!("metal negative control: {t:?}");
         assert!(t.p_value < 1e-6);
     }
 

@@ -269,6 +269,22 @@ impl Chi2 {
     pub fn passes(&self, alpha: f64) -> bool {
         self.impossible == 0 && self.p_value >= alpha
     }
+
+    /// Prints the outcome under `name`, with the statistic above which `alpha` rejects, and
+    /// asserts that it [passes](Chi2::passes) at `alpha`.
+    #[track_caller]
+    pub fn assert_passes(&self, name: &str, alpha: f64) {
+        println!(
+            "{name}: stat {:.1} dof {} p {:.3} (reject above {:.1}); expected {:.0} observed {}",
+            self.stat,
+            self.dof,
+            self.p_value,
+            chi2_quantile(1.0 - alpha, self.dof),
+            self.expected_total,
+            self.observed_total
+        );
+        assert!(self.passes(alpha), "{name}: {self:?}");
+    }
 }
 
 /// Minimum expected count of a cell; smaller cells are merged (pbrt-v4's `minExpFrequency`).
