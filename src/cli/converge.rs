@@ -1,7 +1,6 @@
 //! `distray converge`: a convergence study of a scene, error against run time, as CSV and
 //! optionally an SVG plot.
 use super::args::{SettingsArgs, threads_flag};
-use crate::image::read_image;
 use crate::os::launch;
 use crate::render::Settings;
 use crate::scene::{Camera, load_scene};
@@ -84,20 +83,7 @@ pub fn run(a: ConvergeArgs) -> Result<()> {
             crate::study::analytic::exact_image(&loaded.scene, case, &camera, &s)
                 .map_err(|m| anyhow::anyhow!("{}: {m}", a.scene.display()))?
         }
-        (Some(path), _) => {
-            let r = read_image(path)?;
-            if (r.width, r.height) != (s.width, s.height) {
-                bail!(
-                    "{}: the reference is {}x{} but the renders are {}x{}",
-                    path.display(),
-                    r.width,
-                    r.height,
-                    s.width,
-                    s.height
-                );
-            }
-            r
-        }
+        (Some(path), _) => super::job::read_reference(path, &s, "the renders are")?,
         (None, Some(spp)) => {
             let mut rs = s;
             rs.spp = spp;

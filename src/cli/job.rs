@@ -134,20 +134,7 @@ impl Job {
             .map_err(|m| anyhow::anyhow!("{}: {m}", loaded.camera_path.display()))?;
         let reference = match &args.reference {
             None => None,
-            Some(path) => {
-                let r = read_image(path)?;
-                if (r.width, r.height) != (settings.width, settings.height) {
-                    bail!(
-                        "{}: the reference is {}x{} but the render is {}x{}",
-                        path.display(),
-                        r.width,
-                        r.height,
-                        settings.width,
-                        settings.height
-                    );
-                }
-                Some(r)
-            }
+            Some(path) => Some(read_reference(path, &settings, "the render is")?),
         };
         if !(args.checkpoint_every.is_finite() && args.checkpoint_every > 0.0) {
             bail!(
@@ -341,6 +328,27 @@ impl Watch {
             worker_wait: None,
         }
     }
+}
+
+/// Reads the reference image at `path`, which must have the size of `settings`; `renders`
+/// names what it is compared with in the error ("the render is", "the renders are").
+pub(super) fn read_reference(
+    path: &std::path::Path,
+    settings: &Settings,
+    renders: &str,
+) -> Result<RgbImage> {
+    let r = read_image(path)?;
+    if (r.width, r.height) != (settings.width, settings.height) {
+        bail!(
+            "{}: the reference is {}x{} but {renders} {}x{}",
+            path.display(),
+            r.width,
+            r.height,
+            settings.width,
+            settings.height
+        );
+    }
+    Ok(r)
 }
 
 /// A flag that SIGUSR1 and SIGTERM set (once per process): the server then writes a
