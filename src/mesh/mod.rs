@@ -538,23 +538,20 @@ fn validate(mesh: &MeshData) -> Result<(), DataProblem> {
     if n > u32::MAX as usize {
         return Err(DataProblem::TooManyVertices { count: n as u64 });
     }
-    if let Some(normals) = &mesh.normals
-        && normals.len() != n
-    {
-        return Err(DataProblem::AttributeCount {
-            attribute: Attribute::Normal,
-            count: normals.len(),
-            expected: n,
-        });
-    }
-    if let Some(uvs) = &mesh.uvs
-        && uvs.len() != n
-    {
-        return Err(DataProblem::AttributeCount {
-            attribute: Attribute::Uv,
-            count: uvs.len(),
-            expected: n,
-        });
+    // Each per-vertex attribute, where there is one, has one value per position.
+    for (attribute, count) in [
+        (Attribute::Normal, mesh.normals.as_ref().map(Vec::len)),
+        (Attribute::Uv, mesh.uvs.as_ref().map(Vec::len)),
+    ] {
+        if let Some(count) = count
+            && count != n
+        {
+            return Err(DataProblem::AttributeCount {
+                attribute,
+                count,
+                expected: n,
+            });
+        }
     }
     if let Some(&bad) = mesh.triangles.iter().flatten().find(|&&i| i as usize >= n) {
         return Err(DataProblem::IndexOutOfRange {
@@ -599,6 +596,27 @@ fn normalise_normals(normals: &mut [Vec3], positions: &[Vec3], triangles: &[[u32
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A deterministic xorshift stream, for the loaders' corruption tests.
+    pub(in crate::mesh) struct XorShift(pub u64);
+
+    impl XorShift {
+        pub fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+
+        /// Overwrites one to four bytes of `bytes`, at random places, each with `byte` of a
+        /// fresh draw.
+        pub fn corrupt(&mut self, bytes: &mut [u8], byte: impl Fn(u64) -> u8) {
+            for _ in 0..=(self.next() % 4) {
+                let at = (self.next() % bytes.len() as u64) as usize;
+                bytes[at] = byte(self.next());
+            }
+        }
+    }
 
     fn quad() -> MeshData {
         MeshData {

@@ -473,6 +473,11 @@ mod tests {
         e.location().and_then(|l| l.line)
     }
 
+    /// The line that the error of loading `text` names (it must fail).
+    fn error_line(text: &str) -> Option<usize> {
+        line_of(&load_str(text).unwrap_err())
+    }
+
     const CUBE_ABSOLUTE: &str = "\
 v 1 1 -1\nv 1 -1 -1\nv 1 1 1\nv 1 -1 1\nv -1 1 -1\nv -1 -1 -1\nv -1 1 1\nv -1 -1 1
 vt 0.625 0.5\nvt 0.875 0.5\nvt 0.875 0.75\nvt 0.625 0.75
@@ -606,11 +611,15 @@ f -5/-4/-1 -6/-3/-1 -2/-2/-1 -1/-1/-1
             e.to_string().starts_with("test.obj:4: non-finite position"),
             "{e}"
         );
-        let e = load_str("v 0 0 0\nv 1 inf 0\nv 0 1 0\nf 1 2 3\n").unwrap_err();
-        assert_eq!(line_of(&e), Some(2));
+        assert_eq!(
+            error_line("v 0 0 0\nv 1 inf 0\nv 0 1 0\nf 1 2 3\n"),
+            Some(2)
+        );
         // Beyond f32 range parses as infinity.
-        let e = load_str("v 0 0 0\nv 1 0 0\nv 0 1e39 0\nf 1 2 3\n").unwrap_err();
-        assert_eq!(line_of(&e), Some(3));
+        assert_eq!(
+            error_line("v 0 0 0\nv 1 0 0\nv 0 1e39 0\nf 1 2 3\n"),
+            Some(3)
+        );
     }
 
     #[test]
@@ -661,10 +670,8 @@ f -5/-4/-1 -6/-3/-1 -2/-2/-1 -1/-1/-1
             e.to_string(),
             "test.obj:5: face has 2 vertices, a face needs at least 3"
         );
-        let e = load_str("v 0 0 0\nf 1\n").unwrap_err();
-        assert_eq!(line_of(&e), Some(2));
-        let e = load_str("v 0 0 0\nf\n").unwrap_err();
-        assert_eq!(line_of(&e), Some(2));
+        assert_eq!(error_line("v 0 0 0\nf 1\n"), Some(2));
+        assert_eq!(error_line("v 0 0 0\nf\n"), Some(2));
     }
 
     #[test]
@@ -811,22 +818,15 @@ f -3 -1 -2
 
     #[test]
     fn corrupted_text_never_panics() {
-        // Deterministic xorshift; overwrites 1-4 characters per trial with OBJ-ish ones.
-        let mut state = 0x2545_F491_4F6C_DD1D_u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        // Overwrites 1-4 characters per trial with OBJ-ish ones.
+        let mut rng = crate::mesh::tests::XorShift(0x2545_F491_4F6C_DD1D);
         let alphabet = b"0123456789-+/ .\n\tvfntlgo#eE";
         for base in [CUBE_ABSOLUTE, CUBE_RELATIVE] {
             for _ in 0..3000 {
                 let mut bytes = base.as_bytes().to_vec();
-                for _ in 0..=(next() % 4) {
-                    let at = (next() % bytes.len() as u64) as usize;
-                    bytes[at] = alphabet[(next() % alphabet.len() as u64) as usize];
-                }
+                rng.corrupt(&mut bytes, |r| {
+                    alphabet[(r % alphabet.len() as u64) as usize]
+                });
                 let text = String::from_utf8(bytes).unwrap();
                 if let Ok(m) = load_str(&text) {
                     let n = m.positions.len();

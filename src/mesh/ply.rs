@@ -1298,22 +1298,13 @@ property ushort flags
 
     #[test]
     fn corrupted_bytes_never_panic() {
-        // Deterministic xorshift; flips 1-4 bytes per trial anywhere in the file.
-        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        // Overwrites 1-4 bytes per trial anywhere in the file.
+        let mut rng = crate::mesh::tests::XorShift(0x9E37_79B9_7F4A_7C15);
         for format in FORMATS {
             let full = tetra(format);
             for _ in 0..3000 {
                 let mut bytes = full.clone();
-                for _ in 0..=(next() % 4) {
-                    let at = (next() % bytes.len() as u64) as usize;
-                    bytes[at] = next() as u8;
-                }
+                rng.corrupt(&mut bytes, |r| r as u8);
                 let loaded =
                     load_bytes(&bytes).and_then(|m| super::super::finish(Path::new("test.ply"), m));
                 if let Ok(m) = loaded {
