@@ -103,49 +103,37 @@ mod tests {
         }]
     }
 
-    #[test]
-    fn a_flat_map_keeps_the_normal_and_a_tilted_one_tilts_it() {
-        let (ns, ng, dpdu, wo) = (Vec3::Z, Vec3::Z, Vec3::X * 3.0, Vec3::Z);
-        let n = bend(
+    /// [`bend`] by the one-texel normal map `texel`, on a surface whose shading and geometric
+    /// normals are +z, at uv (0, 0) and the origin.
+    fn bend_by_map(texel: [f32; 3], dpdu: Vec3, wo: Vec3) -> Vec3 {
+        bend(
             NormalMod::Map(0),
-            &map([0.5, 0.5, 1.0]),
-            ns,
-            ng,
+            &map(texel),
+            Vec3::Z,
+            Vec3::Z,
             dpdu,
             Vec2::ZERO,
             Vec3::ZERO,
             wo,
-        );
+        )
+    }
+
+    #[test]
+    fn a_flat_map_keeps_the_normal_and_a_tilted_one_tilts_it() {
+        let (dpdu, wo) = (Vec3::X * 3.0, Vec3::Z);
+        let n = bend_by_map([0.5, 0.5, 1.0], dpdu, wo);
         assert!((n - Vec3::Z).length() < 1e-6, "{n}");
         // 30° towards +u.
         let (s, c) = (30f32.to_radians().sin(), 30f32.to_radians().cos());
         let texel = [0.5 + s / 2.0, 0.5, 0.5 + c / 2.0];
-        let n = bend(
-            NormalMod::Map(0),
-            &map(texel),
-            ns,
-            ng,
-            dpdu,
-            Vec2::ZERO,
-            Vec3::ZERO,
-            wo,
-        );
+        let n = bend_by_map(texel, dpdu, wo);
         assert!((n - Vec3::new(s, 0.0, c)).length() < 1e-5, "{n}");
     }
 
     #[test]
     fn degenerate_tangents_fall_back_to_a_frame_from_the_normal() {
         for dpdu in [Vec3::ZERO, Vec3::Z * 2.0, Vec3::splat(f32::NAN)] {
-            let n = bend(
-                NormalMod::Map(0),
-                &map([0.7, 0.3, 0.9]),
-                Vec3::Z,
-                Vec3::Z,
-                dpdu,
-                Vec2::ZERO,
-                Vec3::ZERO,
-                Vec3::Z,
-            );
+            let n = bend_by_map([0.7, 0.3, 0.9], dpdu, Vec3::Z);
             assert!(
                 n.is_finite() && (n.length() - 1.0).abs() < 1e-5,
                 "{dpdu}: {n}"
@@ -158,31 +146,12 @@ mod tests {
     fn bent_normals_never_face_away_from_the_viewer() {
         // A map tilting the normal 80° away from a grazing viewer.
         let (s, c) = (80f32.to_radians().sin(), 80f32.to_radians().cos());
-        let tex = map([0.5 - s / 2.0, 0.5, 0.5 + c / 2.0]);
         let wo = Vec3::new(0.9, 0.0, 0.1).normalize();
-        let n = bend(
-            NormalMod::Map(0),
-            &tex,
-            Vec3::Z,
-            Vec3::Z,
-            Vec3::X,
-            Vec2::ZERO,
-            Vec3::ZERO,
-            wo,
-        );
+        let n = bend_by_map([0.5 - s / 2.0, 0.5, 0.5 + c / 2.0], Vec3::X, wo);
         assert!(n.dot(wo) >= MIN_FACING * 0.99, "{n} · {wo}");
         assert!(n.dot(Vec3::Z) > 0.0);
         // A map pointing below the surface is brought back to the geometric side.
-        let n = bend(
-            NormalMod::Map(0),
-            &map([0.5, 0.5, 0.0]),
-            Vec3::Z,
-            Vec3::Z,
-            Vec3::X,
-            Vec2::ZERO,
-            Vec3::ZERO,
-            Vec3::Z,
-        );
+        let n = bend_by_map([0.5, 0.5, 0.0], Vec3::X, Vec3::Z);
         assert!(n.z > 0.0 && n.is_finite(), "{n}");
     }
 
