@@ -457,6 +457,21 @@ mod tests {
         assert!(err.to_string().contains("taken.png"), "{err}");
     }
 
+    /// Writes `img` as EXR and as PNG into a fresh folder: each write must fail, naming its
+    /// file and leaving no file behind. Returns the errors.
+    fn refused_writes(tag: &str, img: &RgbImage) -> Vec<ImageError> {
+        let dir = temp_dir(tag);
+        let errors = ["x.exr", "x.png"].map(|name| {
+            let path = dir.join(name);
+            let err = write_image(&path, img).unwrap_err();
+            assert!(err.to_string().contains(name), "{err}");
+            assert!(!path.exists());
+            err
+        });
+        fs::remove_dir_all(&dir).unwrap();
+        errors.into()
+    }
+
     #[test]
     fn pixel_count_is_checked() {
         let img = RgbImage {
@@ -464,31 +479,18 @@ mod tests {
             height: 2,
             pixels: vec![[0.0; 3]; 3],
         };
-        let dir = temp_dir("count");
-        for name in ["a.exr", "a.png"] {
-            let path = dir.join(name);
-            let err = write_image(&path, &img).unwrap_err();
+        for err in refused_writes("count", &img) {
             assert!(matches!(err, ImageError::PixelCount { .. }), "{err}");
-            assert!(err.to_string().contains(name), "{err}");
-            assert!(!path.exists());
         }
-        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn zero_sized_images_are_refused_with_the_path() {
-        let dir = temp_dir("empty");
         for (w, h) in [(0, 0), (0, 3), (3, 0)] {
-            let img = RgbImage::new(w, h);
-            for name in ["e.exr", "e.png"] {
-                let path = dir.join(name);
-                let err = write_image(&path, &img).unwrap_err();
+            for err in refused_writes("empty", &RgbImage::new(w, h)) {
                 assert!(matches!(err, ImageError::Dimensions { .. }), "{err}");
-                assert!(err.to_string().contains(name), "{err}");
-                assert!(!path.exists());
             }
         }
-        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
