@@ -17,7 +17,7 @@ use crate::mesh::{MeshData, load_mesh_bytes};
 use crate::scene::Camera;
 use crate::scene::build::load_scene_str;
 use crate::scene::desc::{CameraFile, SceneDesc};
-use crate::scene::parse::parse_str;
+use crate::scene::parse::{Parsed, parse_str};
 use glam::{Vec2, Vec3A};
 use std::path::Path;
 
@@ -75,18 +75,14 @@ const SCENE: &str = "[materials.m]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]
 /// fuzzer must not read the machine's files); every file it names relative to the made-up
 /// folder is missing, which must be an error.
 pub fn scene_toml(data: &[u8]) {
-    let Ok(text) = std::str::from_utf8(data) else {
-        return;
-    };
-    let path = Path::new(FAKE_DIR).join("scene.toml");
-    let Ok(parsed) = parse_str::<SceneDesc>(&path, text.to_string()) else {
+    let Some(parsed) = parse_fuzzed::<SceneDesc>(data, "scene.toml") else {
         return;
     };
     if names_absolute_path(&parsed.desc) {
         return;
     }
     let camera = Path::new(FAKE_DIR).join("camera.toml");
-    if let Ok(loaded) = load_scene_str(&path, text, &camera, CAMERA) {
+    if let Ok(loaded) = load_scene_str(&parsed.path, &parsed.text, &camera, CAMERA) {
         let (w, h) = (
             loaded.defaults.width.unwrap_or(64),
             loaded.defaults.height.unwrap_or(48),
@@ -99,11 +95,7 @@ pub fn scene_toml(data: &[u8]) {
 
 /// Parses a camera, builds cameras for a few image sizes and loads a small scene with it.
 pub fn camera_toml(data: &[u8]) {
-    let Ok(text) = std::str::from_utf8(data) else {
-        return;
-    };
-    let path = Path::new(FAKE_DIR).join("camera.toml");
-    let Ok(parsed) = parse_str::<CameraFile>(&path, text.to_string()) else {
+    let Some(parsed) = parse_fuzzed::<CameraFile>(data, "camera.toml") else {
         return;
     };
     for (w, h) in [(64, 48), (1, 1), (1, 4096), (4096, 1)] {
@@ -112,11 +104,18 @@ pub fn camera_toml(data: &[u8]) {
         }
     }
     let scene = Path::new(FAKE_DIR).join("scene.toml");
-    if let Ok(loaded) = load_scene_str(&scene, SCENE, &path, text)
+    if let Ok(loaded) = load_scene_str(&scene, SCENE, &parsed.path, &parsed.text)
         && let Ok(cam) = Camera::new(&loaded.camera, 64, 48)
     {
         trace_one(&loaded.scene, &cam);
     }
+}
+
+/// `data` as the file `name` of the made-up folder, parsed; `None` if it is not UTF-8 or does
+/// not parse.
+fn parse_fuzzed<T: serde::de::DeserializeOwned>(data: &[u8], name: &str) -> Option<Parsed<T>> {
+    let text = std::str::from_utf8(data).ok()?;
+    parse_str(&Path::new(FAKE_DIR).join(name), text.to_string()).ok()
 }
 
 /// Loads a PLY file from memory, checks the loader's guarantees and builds its BVH.
