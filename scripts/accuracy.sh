@@ -29,10 +29,9 @@
 # Usage: scripts/accuracy.sh        (about two minutes on 2 cores)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-cargo build --release -q
-BIN=target/release/distray
-OUT=docs/accuracy
-mkdir -p "$OUT"
+# shellcheck source=scripts/bench-lib.sh
+. scripts/bench-lib.sh
+bench_build docs/accuracy
 
 estimate_table() {
   echo "study,spp,est_rel_mse,pair_rel_mse,ratio,rel_mse_corrected,ratio_corrected" >"$OUT/estimate.csv"

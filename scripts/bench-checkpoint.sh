@@ -14,16 +14,15 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 SPP=${1:-8}
 EVERY=${2:-10}
 REPS=${3:-2}
-cargo build --release -q
-BIN=target/release/distray
-OUT=target/bench-checkpoint
-mkdir -p "$OUT"
+# shellcheck source=scripts/bench-lib.sh
+. scripts/bench-lib.sh
+bench_build target/bench-checkpoint
 render() { # mode rep
   local mode=$1 rep=$2 flags=(--no-checkpoint)
   [ "$mode" = ckpt ] && flags=(--checkpoint-every "$EVERY" --checkpoint "$OUT/frame.ckpt")
   "$BIN" render scenes/cornell.toml --size 3840x2160 --spp "$SPP" --threads 2 --quiet \
     --stats "$OUT/$mode-$rep.json" -o "$OUT/$mode-$rep.exr" "${flags[@]}" 2>"$OUT/$mode-$rep.log"
-  python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['seconds'])" "$OUT/$mode-$rep.json"
+  json_field "$OUT/$mode-$rep.json" seconds
 }
 none=() ckpt=()
 for rep in $(seq "$REPS"); do

@@ -11,10 +11,9 @@ WORKERS=${1:-32}
 SIZE=${2:-512x512}
 SPP=${3:-64}
 REPS=${4:-3}
-cargo build --release -q
-BIN=target/release/distray
-OUT=target/bench-load
-mkdir -p "$OUT"
+# shellcheck source=scripts/bench-lib.sh
+. scripts/bench-lib.sh
+bench_build target/bench-load
 ARGS=(scenes/cornell.toml --size "$SIZE" --spp "$SPP" --quiet --no-checkpoint)
 for rep in $(seq "$REPS"); do
   "$BIN" render "${ARGS[@]}" --threads 2 --stats "$OUT/local-$rep.json" -o "$OUT/local-$rep.exr"

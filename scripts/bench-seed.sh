@@ -48,11 +48,9 @@ declare -A ORIGINAL=(
   [bump_sphere]=9521 [plexi_bump]=39092 [area_sphere]=excessive
 )
 
-cargo build --release -q
-BIN=target/release/distray
-OUT=target/bench-seed
-mkdir -p "$OUT"
-field() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$1" "$2"; }
+# shellcheck source=scripts/bench-lib.sh
+. scripts/bench-lib.sh
+bench_build target/bench-seed
 
 if [ "$TIMES" = 1 ]; then
   echo "scene,seconds,load_seconds,peak_rss_kb,rays,nan_samples,original_seconds" >"$OUT/times.csv"
@@ -60,10 +58,10 @@ if [ "$TIMES" = 1 ]; then
   for s in $SCENES; do
     /usr/bin/time -f "%M" -o "$OUT/$s.rss" \
       "$BIN" render "scenes/$s.toml" "${EXTRA[@]}" -o "$OUT/$s.png" --stats "$OUT/$s.json" --quiet
-    secs=$(field "$OUT/$s.json" seconds)
-    load=$(field "$OUT/$s.json" load_seconds)
-    rays=$(field "$OUT/$s.json" rays)
-    nan=$(field "$OUT/$s.json" nan_samples)
+    secs=$(json_field "$OUT/$s.json" seconds)
+    load=$(json_field "$OUT/$s.json" load_seconds)
+    rays=$(json_field "$OUT/$s.json" rays)
+    nan=$(json_field "$OUT/$s.json" nan_samples)
     rss=$(tail -1 "$OUT/$s.rss")
     orig=${ORIGINAL[$s]}
     echo "$s,$secs,$load,$rss,$rays,$nan,$orig" >>"$OUT/times.csv"
@@ -78,8 +76,8 @@ if [ -n "$BASELINE" ]; then
   for s in $SCENES; do
     "$BASELINE" render "scenes/$s.toml" "${EXTRA[@]}" -o "$OUT/$s.base.exr" --stats "$OUT/$s.base.json" --quiet
     "$BIN" render "scenes/$s.toml" "${EXTRA[@]}" -o "$OUT/$s.new.exr" --stats "$OUT/$s.new.json" --quiet
-    b=$(field "$OUT/$s.base.json" seconds)
-    n=$(field "$OUT/$s.new.json" seconds)
+    b=$(json_field "$OUT/$s.base.json" seconds)
+    n=$(json_field "$OUT/$s.new.json" seconds)
     r=$(python3 -c "import sys; print('%.2f' % (float(sys.argv[1])/float(sys.argv[2])))" "$b" "$n")
     echo "$s,$b,$n,$r" >>"$OUT/versus.csv"
     printf '%-18s %12.2f %10.2f %8sx   %s\n' "$s" "$b" "$n" "$r" \
@@ -113,8 +111,8 @@ PY
     [ "$variant" = all ] && scene=scenes/ply.toml
     /usr/bin/time -f "%M" -o "$OUT/info.rss" "$BIN" info "$scene" --json >"$OUT/info-$variant.json"
     /usr/bin/time -f "%M" -o "$OUT/render.rss" "$BIN" render "$scene" --size 64x48 --spp 1 -o "$OUT/mem-$variant.png" --quiet
-    inst=$(field "$OUT/info-$variant.json" instances)
-    tris=$(field "$OUT/info-$variant.json" instanced_triangles)
+    inst=$(json_field "$OUT/info-$variant.json" instances)
+    tris=$(json_field "$OUT/info-$variant.json" instanced_triangles)
     echo "$variant,$inst,$tris,$(tail -1 "$OUT/info.rss"),$(tail -1 "$OUT/render.rss")" >>"$OUT/memory.csv"
   done
   column -s, -t "$OUT/memory.csv"

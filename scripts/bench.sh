@@ -44,22 +44,22 @@ if [ "$INSTALL" = 1 ] && [ ! -x "$PEERS/bin/python" ]; then
 fi
 export DRJIT_LIBLLVM_PATH=${DRJIT_LIBLLVM_PATH:-/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1}
 
-cargo build --release -q
-BIN=target/release/distray
+# shellcheck source=scripts/bench-lib.sh
+. scripts/bench-lib.sh
+bench_build
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
-json() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$@"; }
 field() { python3 -c "import json,sys; print(json.loads(sys.argv[1])[sys.argv[2]])" "$@"; }
 
 echo "== Cornell box 256x256, $SPP spp, path, max_depth 8, 2 threads (load: $(cut -d' ' -f1-3 /proc/loadavg))"
 $BIN render scenes/cornell.toml -o "$WORK/distray.exr" --spp "$SPP" --threads 2 --max-depth 8 \
   --integrator path --quiet --stats "$WORK/stats.json"
-D=$(json "$WORK/stats.json" samples_per_second)
-printf 'distray (%s):      %8.3f M samples/s\n' "$(json "$WORK/stats.json" isa)" "$(python3 -c "print($D/1e6)")"
+D=$(json_field "$WORK/stats.json" samples_per_second)
+printf 'distray (%s):      %8.3f M samples/s\n' "$(json_field "$WORK/stats.json" isa)" "$(python3 -c "print($D/1e6)")"
 if [ -n "$BASELINE" ]; then
   "$BASELINE" render scenes/cornell.toml -o "$WORK/baseline.exr" --spp "$SPP" --threads 2 --max-depth 8 \
     --integrator path --quiet --stats "$WORK/baseline.json"
-  B=$(json "$WORK/baseline.json" samples_per_second)
+  B=$(json_field "$WORK/baseline.json" samples_per_second)
   printf 'baseline:            %8.3f M samples/s   distray/baseline = %.2f\n' \
     "$(python3 -c "print($B/1e6)")" "$(python3 -c "print($D/$B)")"
 fi
