@@ -15,95 +15,96 @@ fn error_of(scene: &str) -> String {
 
 const MAT: &str = "[materials.m]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n";
 
+/// Each scene must be refused with an error that names every one of its needles (a
+/// `scene.toml:N:` needle is the line).
+fn assert_refused(cases: &[(&str, &[&str])]) {
+    for (scene, needles) in cases {
+        let msg = error_of(scene);
+        assert!(
+            needles.iter().all(|n| msg.contains(n)),
+            "{needles:?}: {msg}"
+        );
+    }
+}
+
 #[test]
 fn unknown_and_misplaced_keys_name_their_line() {
     // Line numbers count the `camera = ...` line that write_scene puts first.
-    let msg = error_of(&format!(
-        "{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\nradus = 2\n"
-    ));
-    assert!(
-        msg.contains("scene.toml:9:") && msg.contains("radus"),
-        "{msg}"
-    );
-    let msg = error_of(&format!(
-        "{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\ncorner = [0, 0, 0]\n"
-    ));
-    assert!(
-        msg.contains("scene.toml:5:") && msg.contains("corner"),
-        "{msg}"
-    );
-    let msg = error_of(
-        "[materials.m]\ntype = \"diffuse\"\nroughness = 0.5\n[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n",
-    );
-    assert!(
-        msg.contains("scene.toml:2:") && msg.contains("roughness"),
-        "{msg}"
-    );
-    let msg = error_of("[render]\nwidht = 3\n");
-    assert!(
-        msg.contains("scene.toml:3:") && msg.contains("widht"),
-        "{msg}"
-    );
+    assert_refused(&[
+        (
+            &format!(
+                "{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\nradus = 2\n"
+            ),
+            &["scene.toml:9:", "radus"],
+        ),
+        (
+            &format!(
+                "{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\ncorner = [0, 0, 0]\n"
+            ),
+            &["scene.toml:5:", "corner"],
+        ),
+        (
+            "[materials.m]\ntype = \"diffuse\"\nroughness = 0.5\n[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n",
+            &["scene.toml:2:", "roughness"],
+        ),
+        ("[render]\nwidht = 3\n", &["scene.toml:3:", "widht"]),
+    ]);
 }
 
 #[test]
 fn bad_references_and_values_are_named() {
-    let msg = error_of("[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"nope\"\n");
-    assert!(
-        msg.contains("scene.toml:2:") && msg.contains("nope"),
-        "{msg}"
-    );
-    let msg = error_of(&format!(
-        "{MAT}[[objects]]\ntype = \"sphere\"\nradius = -1\nmaterial = \"m\"\n"
-    ));
-    assert!(
-        msg.contains("scene.toml:5:") && msg.contains("radius"),
-        "{msg}"
-    );
-    let msg = error_of(&format!(
-        "{MAT}[[objects]]\ntype = \"mesh\"\nfile = \"missing.obj\"\nmaterial = \"m\"\n"
-    ));
-    assert!(
-        msg.contains("scene.toml:5:") && msg.contains("missing.obj"),
-        "{msg}"
-    );
-    let msg = error_of(
-        "[materials.m]\ntype = \"diffuse\"\nalbedo = [1.5, 0, 0]\n[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n",
-    );
-    assert!(msg.contains("albedo"), "{msg}");
-    let msg = error_of(&format!(
-        "{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\ntransform = [{{ scale = [1, 0, 1] }}]\n"
-    ));
-    assert!(msg.contains("singular"), "{msg}");
-    let msg = error_of(&format!(
-        "{MAT}[[objects]]\ntype = \"plane\"\nnormal = [0, 1, 0]\nmaterial = \"m\"\nemission = [1, 1, 1]\n"
-    ));
-    assert!(msg.contains("plane"), "{msg}");
-    let msg = error_of("[render]\nintegrator = \"bdpt\"\n");
-    assert!(
-        msg.contains("scene.toml:3:") && msg.contains("bdpt"),
-        "{msg}"
-    );
+    assert_refused(&[
+        (
+            "[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"nope\"\n",
+            &["scene.toml:2:", "nope"],
+        ),
+        (
+            &format!("{MAT}[[objects]]\ntype = \"sphere\"\nradius = -1\nmaterial = \"m\"\n"),
+            &["scene.toml:5:", "radius"],
+        ),
+        (
+            &format!(
+                "{MAT}[[objects]]\ntype = \"mesh\"\nfile = \"missing.obj\"\nmaterial = \"m\"\n"
+            ),
+            &["scene.toml:5:", "missing.obj"],
+        ),
+        (
+            "[materials.m]\ntype = \"diffuse\"\nalbedo = [1.5, 0, 0]\n[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n",
+            &["albedo"],
+        ),
+        (
+            &format!(
+                "{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\ntransform = [{{ scale = [1, 0, 1] }}]\n"
+            ),
+            &["singular"],
+        ),
+        (
+            &format!(
+                "{MAT}[[objects]]\ntype = \"plane\"\nnormal = [0, 1, 0]\nmaterial = \"m\"\nemission = [1, 1, 1]\n"
+            ),
+            &["plane"],
+        ),
+        (
+            "[render]\nintegrator = \"bdpt\"\n",
+            &["scene.toml:3:", "bdpt"],
+        ),
+    ]);
 }
 
 #[test]
 fn camera_files_are_checked_too() {
-    let d = temp_dir("camera-err");
-    std::fs::write(
-        d.join("camera.toml"),
+    let scene = write_scene(
+        "camera-err",
+        &format!("{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"),
         "position = [0, 0, 5]\nlook_at = [0, 0, 0]\nup = [0, 1, 0]\nfov = 40\nfov_axes = \"x\"\n",
-    )
-    .unwrap();
-    std::fs::write(d.join("scene.toml"), format!("camera = \"camera.toml\"\n{MAT}[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n")).unwrap();
-    let msg = load_scene(&d.join("scene.toml"), None)
-        .err()
-        .expect("error")
-        .to_string();
+    );
+    let msg = load_scene(&scene, None).err().expect("error").to_string();
     assert!(
         msg.contains("camera.toml:5:") && msg.contains("fov_axes"),
         "{msg}"
     );
-    let msg = load_scene(&d.join("scene.toml"), Some(&d.join("nocamera.toml")))
+    let d = scene.parent().unwrap();
+    let msg = load_scene(&scene, Some(&d.join("nocamera.toml")))
         .err()
         .expect("error")
         .to_string();
