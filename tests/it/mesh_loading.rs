@@ -1,5 +1,6 @@
 //! Loads the real model files in `tests/data/models/` (from the trimesh project, see the
 //! README there) through `distray::mesh::load_mesh`, plus small PLY files written here.
+use crate::common::TempDir;
 use distray::mesh::{DataProblem, MeshData, MeshError, load_mesh};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
@@ -55,34 +56,33 @@ fn load_err(name: &str) -> MeshError {
     }
 }
 
-/// A fresh directory under the system temp dir, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(test: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!(
-            "distray-mesh-{test}-{}-{:?}",
-            std::process::id(),
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .unwrap()
-                .as_nanos()
-        ));
-        std::fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-
-    fn write(&self, name: &str, bytes: &[u8]) -> PathBuf {
-        let path = self.0.join(name);
-        std::fs::write(&path, bytes).unwrap();
-        path
-    }
+/// Loads model `name` and checks its counts of positions, triangles, normals and UVs (`None`:
+/// it has none) and the invariants of every load.
+fn load_counted(
+    name: &str,
+    positions: usize,
+    triangles: usize,
+    normals: Option<usize>,
+    uvs: Option<usize>,
+) -> MeshData {
+    let m = load(name);
+    assert_eq!(m.positions.len(), positions, "{name}: positions");
+    assert_eq!(m.triangles.len(), triangles, "{name}: triangles");
+    assert_eq!(m.normals.as_ref().map(Vec::len), normals, "{name}: normals");
+    assert_eq!(m.uvs.as_ref().map(Vec::len), uvs, "{name}: UVs");
+    check_invariants(name, &m);
+    m
 }
 
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+/// Asserts that the OBJ model `name`, loaded as `m`, has the triangles of
+/// [`obj_reference_triangles`].
+fn assert_reference_triangles(name: &str, m: &MeshData) {
+    let text = std::fs::read_to_string(model(name)).unwrap();
+    assert_eq!(
+        triangles_as_positions(m),
+        obj_reference_triangles(&text),
+        "{name}"
+    );
 }
 
 /// Checks the invariants `load_mesh` promises.
@@ -154,24 +154,16 @@ fn triangles_as_positions(m: &MeshData) -> Vec<[Vec3; 3]> {
 
 #[test]
 fn bunny_ply_counts() {
-    let m = load("bunny.ply");
-    assert_eq!(m.positions.len(), 8171);
-    assert_eq!(m.triangles.len(), 16301, "16301 triangular faces");
-    assert_eq!(m.normals, None, "confidence/intensity are not normals");
-    assert_eq!(m.uvs, None);
+    // 16301 triangular faces; confidence and intensity are not normals.
+    let m = load_counted("bunny.ply", 8171, 16301, None, None);
     assert_eq!(m.positions[0], Vec3::new(-0.036872, 0.127727, 0.00440925));
     assert_eq!(m.triangles[0], [1541, 2416, 1103]);
-    check_invariants("bunny.ply", &m);
 }
 
 #[test]
 fn suzanne_ply_has_normals_and_uvs() {
-    let m = load("suzanne.ply");
-    assert_eq!(m.positions.len(), 1966);
     // 468 quads and 32 triangles.
-    assert_eq!(m.triangles.len(), 468 * 2 + 32);
-    assert_eq!(m.normals.as_ref().map(Vec::len), Some(1966));
-    assert_eq!(m.uvs.as_ref().map(Vec::len), Some(1966));
+    let m = load_counted("suzanne.ply", 1966, 468 * 2 + 32, Some(1966), Some(1966));
     // First vertex line: 0.468750 1.510122 0.714372 0.664993 -0.200752 0.719363 0.890955 0.590063
     assert_eq!(
         m.uvs.as_ref().unwrap()[0],
@@ -181,17 +173,12 @@ fn suzanne_ply_has_normals_and_uvs() {
     assert!((n0 - Vec3::new(0.664993, -0.200752, 0.719363)).length() < 1e-5);
     // Face 0 is the quad `4 0 1 2 3`.
     assert_eq!(&m.triangles[..2], &[[0, 1, 2], [0, 2, 3]]);
-    check_invariants("suzanne.ply", &m);
 }
 
 #[test]
 fn cube_blender_uv_ply() {
-    let m = load("cube_blender_uv.ply");
-    assert_eq!(m.positions.len(), 24);
-    assert_eq!(m.triangles.len(), 12, "6 quads");
-    assert_eq!(m.normals.as_ref().map(Vec::len), Some(24));
-    assert_eq!(m.uvs.as_ref().map(Vec::len), Some(24));
-    check_invariants("cube_blender_uv.ply", &m);
+    // 6 quads.
+    let m = load_counted("cube_blender_uv.ply", 24, 12, Some(24), Some(24));
     // Every triangle's shading normals agree with its winding (outward cube).
     let normals = m.normals.as_ref().unwrap();
     for t in &m.triangles {
@@ -220,17 +207,10 @@ fn box_textured_ply_uses_s_t() {
 
 #[test]
 fn fuze_ascii_ply_ignores_colours_and_face_texcoords() {
-    let m = load("fuze_ascii.ply");
-    assert_eq!(m.positions.len(), 502);
-    assert_eq!(m.triangles.len(), 1000);
-    assert_eq!(m.normals, None);
-    assert_eq!(
-        m.uvs, None,
-        "its UVs are per-corner in the face element, not read"
-    );
+    // No UVs: its UVs are per-corner in the face element, not read.
+    let m = load_counted("fuze_ascii.ply", 502, 1000, None, None);
     assert_eq!(m.positions[0], Vec3::new(0.002047, -0.002871, 0.004031));
     assert_eq!(m.triangles[0], [0, 5, 1]);
-    check_invariants("fuze_ascii.ply", &m);
 }
 
 /// An independent parser (ply-rs-bw) agrees on positions and faces.
@@ -276,28 +256,16 @@ fn ply_files_agree_with_ply_rs_bw() {
 
 #[test]
 fn fuze_obj_textured() {
-    let m = load("fuze.obj");
-    // 502 `v`, 664 `vt`, 502 `vn`: 664 distinct v/vt/vn triples, 1000 triangles.
-    assert_eq!(m.positions.len(), 664);
-    assert_eq!(m.triangles.len(), 1000);
-    assert_eq!(m.normals.as_ref().map(Vec::len), Some(664));
-    assert_eq!(m.uvs.as_ref().map(Vec::len), Some(664));
-    // Its normals are written with length 2π; they come out unit length.
-    check_invariants("fuze.obj", &m);
-    let text = std::fs::read_to_string(model("fuze.obj")).unwrap();
-    assert_eq!(triangles_as_positions(&m), obj_reference_triangles(&text));
+    // 502 `v`, 664 `vt`, 502 `vn`: 664 distinct v/vt/vn triples, 1000 triangles. Its
+    // normals are written with length 2π; they come out unit length.
+    let m = load_counted("fuze.obj", 664, 1000, Some(664), Some(664));
+    assert_reference_triangles("fuze.obj", &m);
 }
 
 #[test]
 fn fandisk_obj() {
-    let m = load("fandisk.obj");
-    assert_eq!(m.positions.len(), 2877);
-    assert_eq!(m.triangles.len(), 5750);
-    assert_eq!(m.normals.as_ref().map(Vec::len), Some(2877));
-    assert_eq!(m.uvs, None);
-    check_invariants("fandisk.obj", &m);
-    let text = std::fs::read_to_string(model("fandisk.obj")).unwrap();
-    assert_eq!(triangles_as_positions(&m), obj_reference_triangles(&text));
+    let m = load_counted("fandisk.obj", 2877, 5750, Some(2877), None);
+    assert_reference_triangles("fandisk.obj", &m);
 }
 
 #[test]
