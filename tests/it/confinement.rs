@@ -52,25 +52,30 @@ fn serve(root: &Path) -> (bool, String) {
     )
 }
 
+/// Serves a [`tree`] whose mesh is `mesh_line`: `serve` must fail, saying every one of
+/// `needles`. Returns the tree's root.
+fn assert_serve_fails(tag: &str, mesh_line: &str, needles: &[&str]) -> std::path::PathBuf {
+    let root = tree(tag, mesh_line);
+    let (ok, err) = serve(&root);
+    assert!(!ok, "{tag}: served");
+    assert!(needles.iter().all(|n| err.contains(n)), "{tag}: {err}");
+    root
+}
+
 #[test]
 fn serve_reads_nothing_outside_its_root() {
-    let root = tree("confine-dotdot", "file = \"../outside.obj\"");
-    let (ok, err) = serve(&root);
-    assert!(!ok);
-    assert!(
-        err.contains("scene.toml:") && err.contains("outside the served folder"),
-        "{err}"
+    let outside = "outside the served folder";
+    assert_serve_fails(
+        "confine-dotdot",
+        "file = \"../outside.obj\"",
+        &["scene.toml:", outside],
     );
-    let root = tree("confine-link", "file = \"link.obj\"");
-    let (ok, err) = serve(&root);
-    assert!(!ok);
-    assert!(
-        err.contains("outside the served folder") && err.contains("resolves to"),
-        "{err}"
+    assert_serve_fails(
+        "confine-link",
+        "file = \"link.obj\"",
+        &[outside, "resolves to"],
     );
-    let root = tree("confine-abs", "file = \"/etc/hostname\"");
-    let (ok, err) = serve(&root);
-    assert!(!ok && err.contains("outside the served folder"), "{err}");
+    let root = assert_serve_fails("confine-abs", "file = \"/etc/hostname\"", &[outside]);
     // The same scene outside `serve` is the user's own business: `render` reads it.
     let st = distray_cmd(60)
         .current_dir(&root)
@@ -82,9 +87,11 @@ fn serve_reads_nothing_outside_its_root() {
         .unwrap();
     assert!(!st.success(), "/etc/hostname is not a mesh");
     // Inside the root, `serve` starts (and stops for want of workers).
-    let root = tree("confine-ok", "file = \"inside.obj\"");
-    let (ok, err) = serve(&root);
-    assert!(!ok && err.contains("no worker for 1 s"), "{err}");
+    assert_serve_fails(
+        "confine-ok",
+        "file = \"inside.obj\"",
+        &["no worker for 1 s"],
+    );
 }
 
 /// A fake server that authenticates properly and then sends `load`; returns the worker's
