@@ -12,6 +12,18 @@ fn stats(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// `render` of the Cornell box at [`SMALL`] with `args`, writing `out` and its statistics
+/// beside it (`out` as `.json`); returns the statistics.
+fn render_stats(out: &Path, args: &[&str]) -> serde_json::Value {
+    let st = out.with_extension("json");
+    cli_render(
+        CORNELL,
+        out,
+        &[&SMALL[..], args, &["--stats", st.to_str().unwrap()]].concat(),
+    );
+    stats(&st)
+}
+
 fn f(v: &serde_json::Value, key: &str) -> f64 {
     v[key]
         .as_f64()
@@ -27,25 +39,8 @@ fn the_estimate_tracks_the_true_error_against_a_reference() {
         &reference,
         &[&SMALL[..], &["--spp", "2048", "--seed", "1"]].concat(),
     );
-    let out = d.join("a.exr");
-    let st = d.join("a.json");
-    cli_render(
-        CORNELL,
-        &out,
-        &[
-            &SMALL[..],
-            &[
-                "--spp",
-                "16",
-                "--reference",
-                reference.to_str().unwrap(),
-                "--stats",
-                st.to_str().unwrap(),
-            ],
-        ]
-        .concat(),
-    );
-    let s = stats(&st);
+    let r = reference.to_str().unwrap();
+    let s = render_stats(&d.join("a.exr"), &["--spp", "16", "--reference", r]);
     let (est, rel, rmse) = (f(&s, "est_rel_mse"), f(&s, "rel_mse"), f(&s, "rmse"));
     eprintln!("est {est:.4e}, true {rel:.4e}, rmse {rmse:.4e}");
     assert!(est > 0.0 && rmse > 0.0);
@@ -54,24 +49,7 @@ fn the_estimate_tracks_the_true_error_against_a_reference() {
     assert!((0.6..1.6).contains(&(rel / est)), "est {est}, true {rel}");
     assert_eq!(s["stopped_by"], "samples");
     // Four times the samples: about a quarter of the error, both estimated and true.
-    let st4 = d.join("b.json");
-    cli_render(
-        CORNELL,
-        &d.join("b.exr"),
-        &[
-            &SMALL[..],
-            &[
-                "--spp",
-                "64",
-                "--reference",
-                reference.to_str().unwrap(),
-                "--stats",
-                st4.to_str().unwrap(),
-            ],
-        ]
-        .concat(),
-    );
-    let s4 = stats(&st4);
+    let s4 = render_stats(&d.join("b.exr"), &["--spp", "64", "--reference", r]);
     let (est4, rel4) = (f(&s4, "est_rel_mse"), f(&s4, "rel_mse"));
     assert!((0.15..0.4).contains(&(est4 / est)), "{est4} / {est}");
     assert!((0.15..0.45).contains(&(rel4 / rel)), "{rel4} / {rel}");
@@ -116,18 +94,11 @@ fn a_target_error_stops_at_the_same_pass_through_every_transport() {
     let d = temp_dir("target");
     // A plain render tells which target stops between passes: aim between the estimates
     // after 16 and 32 samples.
-    let probe = d.join("probe.json");
-    cli_render(
-        CORNELL,
+    let probe = render_stats(
         &d.join("probe.exr"),
-        &[
-            &SMALL[..],
-            &["--spp", "256", "--time-limit", "1e9", "--stats"],
-            &[probe.to_str().unwrap()],
-        ]
-        .concat(),
+        &["--spp", "256", "--time-limit", "1e9"],
     );
-    let passes = stats(&probe)["passes"].as_array().unwrap().clone();
+    let passes = probe["passes"].as_array().unwrap().clone();
     let spps: Vec<u64> = passes.iter().map(|p| p["spp"].as_u64().unwrap()).collect();
     assert_eq!(spps, vec![4, 8, 16, 32, 64, 128, 256]);
     let est = |k: usize| passes[k]["est_rel_mse"].as_f64().unwrap();
@@ -201,18 +172,10 @@ fn a_target_error_stops_at_the_same_pass_through_every_transport() {
 #[test]
 fn a_time_limit_stops_at_the_first_pass_boundary_after_it() {
     let d = temp_dir("time-limit");
-    let st = d.join("s.json");
-    cli_render(
-        CORNELL,
+    let s = render_stats(
         &d.join("s.exr"),
-        &[
-            &SMALL[..],
-            &["--spp", "4096", "--time-limit", "0.000001", "--stats"],
-            &[st.to_str().unwrap()],
-        ]
-        .concat(),
+        &["--spp", "4096", "--time-limit", "0.000001"],
     );
-    let s = stats(&st);
     assert_eq!(s["stopped_by"], "time_limit");
     assert_eq!(s["spp"], 4, "the first pass always completes");
     assert_eq!(s["passes"].as_array().unwrap().len(), 1);
