@@ -185,6 +185,19 @@ fn lie(p: &mut Scripted, t: Traced) {
     p.send(Message::Traced(Box::new(t)));
 }
 
+/// [`assert_dropped_for`] a peer that answers its first task with [`zeros`] changed by
+/// `tamper`.
+fn assert_dropped_for_a_lie(tamper: fn(&mut Traced), why: &str) {
+    assert_dropped_for(
+        &move |p, _| {
+            let mut t = zeros(&p.join());
+            tamper(&mut t);
+            lie(p, t);
+        },
+        why,
+    );
+}
+
 #[test]
 fn a_clean_render_drops_no_one() {
     let f = frame();
@@ -196,12 +209,8 @@ fn a_clean_render_drops_no_one() {
 
 #[test]
 fn a_result_for_a_task_never_given_drops_the_peer() {
-    assert_dropped_for(
-        &|p, _| {
-            let mut t = zeros(&p.join());
-            t.task.id += 1_000_000;
-            lie(p, t);
-        },
+    assert_dropped_for_a_lie(
+        |t| t.task.id += 1_000_000,
         "a result for task 1000001, which it was not given",
     );
 }
@@ -221,72 +230,48 @@ fn a_second_result_for_a_task_drops_the_peer() {
 
 #[test]
 fn a_result_for_other_pixels_drops_the_peer() {
-    assert_dropped_for(
-        &|p, _| {
-            let mut t = zeros(&p.join());
-            t.task.rect.x += 1;
-            lie(p, t);
-        },
+    assert_dropped_for_a_lie(
+        |t| t.task.rect.x += 1,
         "a result for task 1 covers 32x8 pixels at (1, 0), the task 32x8 at (0, 0)",
     );
 }
 
 #[test]
 fn a_result_for_other_samples_drops_the_peer() {
-    assert_dropped_for(
-        &|p, _| {
-            let mut t = zeros(&p.join());
-            t.task.samples.end += 1;
-            lie(p, t);
-        },
+    assert_dropped_for_a_lie(
+        |t| t.task.samples.end += 1,
         "a result for task 1 has samples 0..17, the task 0..16",
     );
 }
 
 #[test]
 fn a_result_with_too_few_pixels_drops_the_peer() {
-    assert_dropped_for(
-        &|p, _| {
-            let mut t = zeros(&p.join());
-            t.sum.pop();
-            lie(p, t);
-        },
+    assert_dropped_for_a_lie(
+        |t| t.sum.truncate(t.sum.len() - 1),
         "a result for task 1 has 255 sums and 256 spreads, its 32x8 rectangle needs 256",
     );
 }
 
 #[test]
 fn a_nan_colour_drops_the_peer_naming_the_pixel() {
-    assert_dropped_for(
-        &|p, _| {
-            let mut t = zeros(&p.join());
-            t.sum[32 * 3 + 5] = [0.5, f32::NAN, 0.5];
-            lie(p, t);
-        },
+    assert_dropped_for_a_lie(
+        |t| t.sum[32 * 3 + 5] = [0.5, f32::NAN, 0.5],
         "a result for task 1 has the colour [0.5, NaN, 0.5] at pixel (5, 3)",
     );
 }
 
 #[test]
 fn an_infinite_spread_drops_the_peer_naming_the_pixel() {
-    assert_dropped_for(
-        &|p, _| {
-            let mut t = zeros(&p.join());
-            t.sum_sq[0] = [f32::INFINITY, 0.0, 0.0];
-            lie(p, t);
-        },
+    assert_dropped_for_a_lie(
+        |t| t.sum_sq[0] = [f32::INFINITY, 0.0, 0.0],
         "a result for task 1 has the colour [inf, 0.0, 0.0] at pixel (0, 0)",
     );
 }
 
 #[test]
 fn a_negative_colour_drops_the_peer_naming_the_pixel() {
-    assert_dropped_for(
-        &|p, _| {
-            let mut t = zeros(&p.join());
-            t.sum[255] = [0.0, 0.0, -1.0];
-            lie(p, t);
-        },
+    assert_dropped_for_a_lie(
+        |t| t.sum[255] = [0.0, 0.0, -1.0],
         "a result for task 1 has the colour [0.0, 0.0, -1.0] at pixel (31, 7)",
     );
 }
