@@ -290,14 +290,7 @@ pub fn write_image(path: &Path, img: &RgbImage) -> Result<(), ImageError> {
 ///   their precision) and converted from sRGB to linear with [`srgb_decode`]. Gamma and
 ///   ICC chunks are ignored: the data is taken to be sRGB.
 pub fn read_image(path: &Path) -> Result<RgbImage, ImageError> {
-    let format =
-        format_of(path).ok_or_else(|| unsupported_extension(path, "reading", READ_ACCEPTED))?;
-    let bytes = fs::read(path).map_err(|source| ImageError::Io {
-        path: path.to_path_buf(),
-        operation: "read",
-        source,
-    })?;
-    decode(path, format, &bytes)
+    read_with_bytes(path).map(|(img, _)| img)
 }
 
 /// Decodes `bytes` as `format`; `path` only labels errors.
@@ -309,7 +302,7 @@ fn decode(path: &Path, format: Format, bytes: &[u8]) -> Result<RgbImage, ImageEr
     }
 }
 
-/// Reads and decodes `path`, also returning its raw bytes (used by [`diff_files`]).
+/// Reads and decodes `path`, also returning its raw bytes (which [`diff_files`] hashes).
 fn read_with_bytes(path: &Path) -> Result<(RgbImage, Vec<u8>), ImageError> {
     let format =
         format_of(path).ok_or_else(|| unsupported_extension(path, "reading", READ_ACCEPTED))?;
