@@ -244,7 +244,8 @@ pub enum MeshError {
 
 impl MeshData {
     /// The arrays of a mesh of `vertices` vertices (with normals and UVs if it has them) and
-    /// `triangles` triangles, reserved, or the error saying how much they needed.
+    /// `triangles` triangles, reserved, or the error saying how much they needed. More
+    /// vertices than a `u32` index reaches are refused before anything is allocated.
     pub(crate) fn reserve(
         path: &Path,
         vertices: usize,
@@ -253,6 +254,15 @@ impl MeshData {
         triangles: usize,
     ) -> Result<MeshData, MeshError> {
         use crate::os::alloc::try_with_capacity;
+        if vertices > u32::MAX as usize {
+            return Err(MeshError::invalid(
+                path,
+                Location::file(),
+                DataProblem::TooManyVertices {
+                    count: vertices as u64,
+                },
+            ));
+        }
         let what = || format!("a mesh of {vertices} vertices and {triangles} triangles");
         let oom = |source| MeshError::OutOfMemory {
             path: path.to_path_buf(),

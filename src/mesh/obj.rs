@@ -423,15 +423,6 @@ fn merge(path: &Path, models: &[tobj::Model]) -> Result<MeshData, MeshError> {
         .iter()
         .all(|m| m.texcoords.len() == 2 * vertex_count(m));
     let total: usize = meshes.iter().map(|m| vertex_count(m)).sum();
-    if total > u32::MAX as usize {
-        return Err(MeshError::invalid(
-            path,
-            Location::file(),
-            DataProblem::TooManyVertices {
-                count: total as u64,
-            },
-        ));
-    }
     let triangles = meshes.iter().map(|m| m.indices.len() / 3).sum();
     let mut mesh = MeshData::reserve(path, total, has_normals, has_uvs, triangles)?;
     for m in meshes {

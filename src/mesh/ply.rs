@@ -73,15 +73,6 @@ pub(super) fn read<R: BufRead>(path: &Path, reader: R, len: u64) -> Result<MeshD
             vertices: vertex_count,
         });
     }
-    if vertex_count > u32::MAX as usize {
-        return Err(MeshError::invalid(
-            path,
-            Location::file(),
-            DataProblem::TooManyVertices {
-                count: vertex_count as u64,
-            },
-        ));
-    }
     // Counts are now known to fit the file, so these reservations are bounded by its size.
     let mut mesh = MeshData::reserve(
         path,
