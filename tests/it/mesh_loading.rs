@@ -419,14 +419,18 @@ fn extension_is_case_insensitive() {
     assert_eq!(load_mesh(&obj).unwrap(), load("polygonfaces.obj"));
 }
 
+/// Loads `bytes` written to a file `name` in a fresh folder.
+fn load_written(name: &str, bytes: &[u8]) -> Result<MeshData, MeshError> {
+    load_mesh(&TempDir::new("written").write(name, bytes))
+}
+
 #[test]
 fn nan_position_obj_names_the_line() {
-    let dir = TempDir::new("nanpos");
-    let path = dir.write(
+    let e = load_written(
         "nanpos.obj",
         b"# a triangle\nv 0 0 0\nv 1 0 0\nv 0 NaN 0\nf 1 2 3\n",
-    );
-    let e = load_mesh(&path).unwrap_err();
+    )
+    .unwrap_err();
     assert_invalid!(
         e,
         DataProblem::NonFinite { .. },
@@ -436,12 +440,11 @@ fn nan_position_obj_names_the_line() {
 
 #[test]
 fn out_of_range_obj_index_names_the_line() {
-    let dir = TempDir::new("range");
-    let path = dir.write(
+    let e = load_written(
         "range.obj",
         b"v 0 0 0\nv 1 0 0\nv 0 1 0\n\nf 1 2 3\nf 1 2 99\n",
-    );
-    let e = load_mesh(&path).unwrap_err();
+    )
+    .unwrap_err();
     assert!(
         e.to_string()
             .ends_with("range.obj:6: face index 99 out of range (file has 3 vertices)"),
@@ -451,9 +454,7 @@ fn out_of_range_obj_index_names_the_line() {
 
 #[test]
 fn degenerate_only_mesh_is_an_error() {
-    let dir = TempDir::new("degenerate");
-    let path = dir.write("line.obj", b"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\n");
-    let e = load_mesh(&path).unwrap_err();
+    let e = load_written("line.obj", b"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\nf 1 1 2\n").unwrap_err();
     assert_invalid!(e, DataProblem::DegenerateOnly { triangles: 2 }, "line.obj");
 }
 
