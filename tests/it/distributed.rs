@@ -58,14 +58,7 @@ fn every_transport_and_rank_count_gives_the_same_bytes() {
                 render_mpi(np, &p, &flags);
                 others.push(("mpirun", p));
             }
-            let want = read(&reference);
-            for (how, p) in &others {
-                assert!(
-                    read(p) == want,
-                    "{integrator} {ext}: {how} ({}) differs from render --threads 1",
-                    p.display()
-                );
-            }
+            assert_same_bytes(&format!("{integrator} {ext}"), &reference, &others);
         }
     }
     // A different seed changes the bytes, so the comparison above can fail.

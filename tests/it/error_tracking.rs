@@ -148,10 +148,7 @@ fn a_target_error_stops_at_the_same_pass_through_every_transport() {
         mpi_render_ok(3, CORNELL, &mpi, &a);
         others.push(("mpirun -np 3", mpi));
     }
-    let want = read(&one);
-    for (how, p) in others {
-        assert!(read(&p) == want, "{how} differs");
-    }
+    assert_same_bytes("target error", &one, &others);
 
     // The progressive image is the plain 32-spp render, up to the f32 rounding of each
     // pass's sums.
@@ -227,12 +224,7 @@ fn the_estimate_tracks_the_true_error_for_both_integrators() {
         if progressive {
             cmd.arg("--progressive");
         }
-        let st = cmd.arg("-o").arg(&csv).output().unwrap();
-        assert!(
-            st.status.success(),
-            "{}",
-            String::from_utf8_lossy(&st.stderr)
-        );
+        assert_succeeds(cmd.arg("-o").arg(&csv), &format!("converge {scene}"));
         let text = std::fs::read_to_string(&csv).unwrap();
         let (mut est, mut truth, mut pairs) = (0.0, 0.0, 0.0);
         for row in text.lines().skip(1) {

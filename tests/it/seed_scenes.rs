@@ -110,14 +110,7 @@ fn every_seed_scene_gives_the_same_bytes_through_tcp_and_mpi() {
             mpi_render_ok(3, &scene, &mpi, &SMALL);
             others.push(("mpirun -np 3", mpi));
         }
-        let want = read(&reference);
-        for (how, p) in &others {
-            assert!(
-                read(p) == want,
-                "{name}: {how} ({}) differs from render --threads 1",
-                p.display()
-            );
-        }
+        assert_same_bytes(name, &reference, &others);
     }
 }
 

@@ -1,7 +1,7 @@
 //! Renders through the binary: `render` in-process threads, `serve` + `work` over TCP and
 //! `mpirun`, each of any scene of the repository, for byte-for-byte comparisons.
 use super::{Server, distray_cmd, finish};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The repository root: scene paths are relative to it.
 pub const ROOT: &str = env!("CARGO_MANIFEST_DIR");
@@ -16,6 +16,19 @@ pub fn cornell_path() -> String {
 
 pub fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Asserts that each of `others` (how it was rendered, its file) holds the bytes of
+/// `reference`, rendered with `render --threads 1`; `what` names the case.
+pub fn assert_same_bytes(what: &str, reference: &Path, others: &[(&str, PathBuf)]) {
+    let want = read(reference);
+    for (how, p) in others {
+        assert!(
+            read(p) == want,
+            "{what}: {how} ({}) differs from render --threads 1",
+            p.display()
+        );
+    }
 }
 
 /// `distray render SCENE --quiet ARGS -o OUT`.
