@@ -72,7 +72,9 @@ fn cast(
     Some(h)
 }
 
-fn mesh_scene(objects: &str) -> String {
+/// Loads `objects` in a scene beside two copies of a square mesh `tri.obj` and `other.obj`
+/// (the first also as the mesh `square`), of a diffuse material `m`.
+fn load_mesh_scene(objects: &str) -> distray::scene::LoadedScene {
     let d = temp_dir("mesh");
     std::fs::write(
         d.join("tri.obj"),
@@ -90,11 +92,11 @@ fn mesh_scene(objects: &str) -> String {
     );
     let p = d.join("scene.toml");
     std::fs::write(&p, scene).unwrap();
-    p.display().to_string()
+    load_scene(&p, None).unwrap()
 }
 
-/// The objects of a [`mesh_scene`]: the square twice as an instance of `square` and once from
-/// its own file, each with its transform (a TOML array).
+/// The objects of a [`load_mesh_scene`]: the square twice as an instance of `square` and once
+/// from its own file, each with its transform (a TOML array).
 fn squares(transforms: [&str; 3]) -> String {
     let sources = [
         "mesh = \"square\"",
@@ -115,12 +117,11 @@ fn squares(transforms: [&str; 3]) -> String {
 
 #[test]
 fn instances_share_one_mesh_and_are_transformed() {
-    let p = mesh_scene(&squares([
+    let loaded = load_mesh_scene(&squares([
         "[{ translate = [-3, 0, 0] }]",
         "[{ scale = 0.5 }, { rotate = { axis = [0, 1, 0], degrees = 90 } }, { translate = [3, 0, 0] }]",
         "[{ translate = [0, 0, -2] }]",
     ]));
-    let loaded = load_scene(std::path::Path::new(&p), None).unwrap();
     let i = &loaded.scene.info;
     assert_eq!(
         (i.distinct_meshes, i.instanced_meshes, i.instances),
@@ -147,7 +148,7 @@ fn instances_share_one_mesh_and_are_transformed() {
 
 #[test]
 fn every_shape_takes_a_transform() {
-    let p = mesh_scene(
+    let loaded = load_mesh_scene(
         r#"
 [[objects]]
 type = "sphere"
@@ -167,7 +168,6 @@ material = "m"
 transform = [{ matrix = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, -10], [0, 0, 0, 1]] }]
 "#,
     );
-    let loaded = load_scene(std::path::Path::new(&p), None).unwrap();
     let s = &loaded;
     // The ellipsoid reaches x = ±2 at y = 5.
     let h = cast(s, Vec3::new(10.0, 5.0, 0.0), Vec3::new(-1.0, 0.0, 0.0)).unwrap();
@@ -218,12 +218,11 @@ fn emission_is_one_sided_unless_asked() {
 
 #[test]
 fn mirroring_transforms_keep_the_front_face_for_baked_and_instanced_meshes() {
-    let p = mesh_scene(&squares([
+    let loaded = load_mesh_scene(&squares([
         "[{ scale = [-1, 1, 1] }, { translate = [-3, 0, 0] }]",
         "[{ translate = [3, 0, 0] }]",
         "[{ scale = [-1, 1, 1] }]",
     ]));
-    let loaded = load_scene(std::path::Path::new(&p), None).unwrap();
     let s = &loaded;
     for x in [-3.0, 0.0, 3.0] {
         let h = cast(s, Vec3::new(x + 0.2, 0.3, 5.0), Vec3::new(0.0, 0.0, -1.0)).unwrap();
