@@ -188,21 +188,17 @@ fn cases_refuse_scenes_they_do_not_describe() {
 fn converge_analytic_writes_its_rows_and_refuses_other_scenes() {
     let dir = temp_dir("conv-analytic");
     let csv = dir.join("conv.csv");
-    let out = distray_cmd(120)
-        .current_dir(ROOT)
-        .args([
-            "converge",
-            "scenes/analytic/interior_sphere.toml",
-            "--analytic",
-        ])
-        .args(["--spp", "4,16", "--threads", "2", "-o"])
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    assert_succeeds(
+        distray_cmd(120)
+            .current_dir(ROOT)
+            .args([
+                "converge",
+                "scenes/analytic/interior_sphere.toml",
+                "--analytic",
+            ])
+            .args(["--spp", "4,16", "--threads", "2", "-o"])
+            .arg(&csv),
+        "converge --analytic",
     );
     let text = std::fs::read_to_string(&csv).unwrap();
     let rows: Vec<Vec<f64>> = text

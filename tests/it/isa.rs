@@ -15,20 +15,16 @@ fn levels() -> Vec<&'static str> {
 
 fn render_at(isa: &str, scene: &str, integrator: &str, out: &std::path::Path) -> String {
     let stats = out.with_extension("json");
-    let o = distray_cmd(300)
-        .current_dir(ROOT)
-        .env("DISTRAY_ISA", isa)
-        .args(["render", scene, "--quiet", "--size", "48x36", "--spp", "4"])
-        .args(["--integrator", integrator, "--threads", "2", "-o"])
-        .arg(out)
-        .arg("--stats")
-        .arg(&stats)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{isa} {scene} {integrator}: {}",
-        String::from_utf8_lossy(&o.stderr)
+    assert_succeeds(
+        distray_cmd(300)
+            .current_dir(ROOT)
+            .env("DISTRAY_ISA", isa)
+            .args(["render", scene, "--quiet", "--size", "48x36", "--spp", "4"])
+            .args(["--integrator", integrator, "--threads", "2", "-o"])
+            .arg(out)
+            .arg("--stats")
+            .arg(&stats),
+        &format!("{isa} {scene} {integrator}"),
     );
     String::from_utf8(read(&stats)).unwrap()
 }

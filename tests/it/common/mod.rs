@@ -290,6 +290,17 @@ impl Server {
     }
 }
 
+/// Runs `cmd`, which must succeed; `what` names the case. Returns its output.
+pub fn assert_succeeds(cmd: &mut std::process::Command, what: &str) -> std::process::Output {
+    let o = cmd.output().unwrap();
+    assert!(
+        o.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
 /// Runs `cmd`, which must fail with `needle` in its stderr; `what` names the case.
 pub fn assert_fails_saying(cmd: &mut std::process::Command, needle: &str, what: &str) {
     let o = cmd.output().unwrap();
