@@ -299,14 +299,7 @@ pub fn write_image(path: &Path, img: &RgbImage) -> Result<(), ImageError> {
 ///   their precision) and converted from sRGB to linear with [`srgb_decode`]. Gamma and
 ///   ICC chunks are ignored: the data is taken to be sRGB.
 pub fn read_image(path: &Path) -> Result<RgbImage, ImageError> {
-    let format =
-        format_of(path).ok_or_else(|| unsupported_extension(path, "reading", READ_ACCEPTED))?;
-    let bytes = fs::read(path).map_err(|source| ImageError::Io {
-        path: path.to_path_buf(),
-        operation: "read",
-        source,
-    })?;
-    decode(path, format, &bytes)
+    read_with_bytes(path).map(|(img, _)| img)
 }
 
 /// Decodes `bytes` as `format`; `path` only labels errors.
@@ -318,7 +311,7 @@ fn decode(path: &Path, format: Format, bytes: &[u8]) -> Result<RgbImage, ImageEr
     }
 }
 
-/// Reads and decodes `path`, also returning its raw bytes (used by [`diff_files`]).
+/// Reads and decodes `path`, also returning its raw bytes (which [`diff_files`] hashes).
 fn read_with_bytes(path: &Path) -> Result<(RgbImage, Vec<u8>), ImageError> {
     let format =
         format_of(path).ok_or_else(|| unsupported_extension(path, "reading", READ_ACCEPTED))?;
@@ -466,6 +459,21 @@ mod tests {
         assert!(err.to_string().contains("taken.png"), "{err}");
     }
 
+    /// Writes `img` as EXR and as PNG into a fresh folder: each write must fail, naming its
+    /// file and leaving no file behind. Returns the errors.
+    fn refused_writes(tag: &str, img: &RgbImage) -> Vec<ImageError> {
+        let dir = temp_dir(tag);
+        let errors = ["x.exr", "x.png"].map(|name| {
+            let path = dir.join(name);
+            let err = write_image(&path, img).unwrap_err();
+            assert!(err.to_string().contains(name), "{err}");
+            assert!(!path.exists());
+            err
+        });
+        fs::remove_dir_all(&dir).unwrap();
+        errors.into()
+    }
+
     #[test]
     fn pixel_count_is_checked() {
         let img = RgbImage {
@@ -473,31 +481,18 @@ mod tests {
             height: 2,
             pixels: vec![[0.0; 3]; 3],
         };
-        let dir = temp_dir("count");
-        for name in ["a.exr", "a.png"] {
-            let path = dir.join(name);
-            let err = write_image(&path, &img).unwrap_err();
+        for err in refused_writes("count", &img) {
             assert!(matches!(err, ImageError::PixelCount { .. }), "{err}");
-            assert!(err.to_string().contains(name), "{err}");
-            assert!(!path.exists());
         }
-        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn zero_sized_images_are_refused_with_the_path() {
-        let dir = temp_dir("empty");
         for (w, h) in [(0, 0), (0, 3), (3, 0)] {
-            let img = RgbImage::new(w, h);
-            for name in ["e.exr", "e.png"] {
-                let path = dir.join(name);
-                let err = write_image(&path, &img).unwrap_err();
+            for err in refused_writes("empty", &RgbImage::new(w, h)) {
                 assert!(matches!(err, ImageError::Dimensions { .. }), "{err}");
-                assert!(err.to_string().contains(name), "{err}");
-                assert!(!path.exists());
             }
         }
-        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
