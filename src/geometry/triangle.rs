@@ -135,13 +135,14 @@ mod tests {
     use super::*;
     use glam::vec3a;
 
+    /// A triangle of three corners.
+    fn tri(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> [Vec3A; 3] {
+        [a, b, c].map(Vec3A::from)
+    }
+
     #[test]
     fn hits_the_interior_with_correct_barycentrics() {
-        let tri = [
-            vec3a(0.0, 0.0, 0.0),
-            vec3a(1.0, 0.0, 0.0),
-            vec3a(0.0, 1.0, 0.0),
-        ];
+        let tri = tri([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
         let r = WatertightRay::new(vec3a(0.25, 0.5, 2.0), vec3a(0.0, 0.0, -1.0));
         let h = r.intersect(&tri, f32::INFINITY).unwrap();
         assert!((h.t - 2.0).abs() < 1e-6);
@@ -157,16 +158,8 @@ mod tests {
     fn rays_through_a_shared_edge_hit_exactly_one_or_both_never_neither() {
         // Two triangles sharing the diagonal of a unit square, hit by rays aimed exactly at
         // points along the diagonal from many directions.
-        let a = [
-            vec3a(0.0, 0.0, 0.0),
-            vec3a(1.0, 0.0, 0.0),
-            vec3a(1.0, 1.0, 0.0),
-        ];
-        let b = [
-            vec3a(0.0, 0.0, 0.0),
-            vec3a(1.0, 1.0, 0.0),
-            vec3a(0.0, 1.0, 0.0),
-        ];
+        let a = tri([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]);
+        let b = tri([0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]);
         let mut s = 12345u32;
         let mut next = || {
             s ^= s << 13;
@@ -190,11 +183,7 @@ mod tests {
 
     #[test]
     fn degenerate_triangles_are_missed_not_nan() {
-        let tri = [
-            vec3a(0.0, 0.0, 0.0),
-            vec3a(1.0, 1.0, 0.0),
-            vec3a(2.0, 2.0, 0.0),
-        ];
+        let tri = tri([0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [2.0, 2.0, 0.0]);
         let r = WatertightRay::new(vec3a(0.5, 0.5, 1.0), vec3a(0.0, 0.0, -1.0));
         assert!(r.intersect(&tri, f32::INFINITY).is_none());
     }

@@ -67,8 +67,9 @@ fn cast(
 ) -> Option<distray::scene::SurfaceHit> {
     let mut h = loaded
         .scene
-        .intersect(&Ray::new(o - loaded.origin, d, f32::INFINITY))?;
-    h.p += loaded.origin;
+        .intersect(&Ray::new(loaded.to_render(o), d, f32::INFINITY))?;
+    h.p = loaded.to_world(h.p);
+    h.t /= loaded.render_length(1.0);
     Some(h)
 }
 
@@ -202,9 +203,10 @@ fn emission_is_one_sided_unless_asked() {
     let front = |two_sided: bool, from_below: bool| {
         let p = emitter_scene(two_sided);
         let loaded = load_scene(&p, None).unwrap();
+        let below = loaded.to_render(Vec3::new(0.0, -5.0, 0.1));
         let mut desc = loaded.camera;
         if from_below {
-            desc.position = (Vec3::new(0.0, -5.0, 0.1) - loaded.origin).into();
+            desc.position = below.into();
         }
         let settings = distray::render::Settings::from_scene(&loaded.defaults);
         let cam = Camera::new(&desc, 4, 4).unwrap();

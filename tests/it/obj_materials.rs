@@ -129,7 +129,7 @@ fn albedo_at(loaded: &distray::scene::LoadedScene, o: Vec3) -> Vec3 {
     let scene = &loaded.scene;
     let hit = scene
         .intersect(&Ray::new(
-            o - loaded.origin,
+            loaded.to_render(o),
             Vec3::new(0.0, 0.0, -1.0),
             f32::INFINITY,
         ))

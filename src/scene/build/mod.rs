@@ -55,6 +55,21 @@ pub struct LoadedScene {
 }
 
 impl LoadedScene {
+    /// The render-space point of world point `p` (rounded once, from f64).
+    pub fn to_render(&self, p: Vec3) -> Vec3 {
+        to_render_space(p.as_dvec3(), self.origin_f64, self.scale)
+    }
+
+    /// The world point of render-space point `p`.
+    pub fn to_world(&self, p: Vec3) -> Vec3 {
+        (p.as_dvec3() / self.scale + self.origin_f64).as_vec3()
+    }
+
+    /// A world length in render space (exact: the scale is a power of two).
+    pub fn render_length(&self, world: f32) -> f32 {
+        world * self.scale as f32
+    }
+
     /// Prints the load warnings to stderr, one `distray: warning:` line each.
     pub fn print_warnings(&self) {
         for w in &self.warnings {
