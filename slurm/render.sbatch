@@ -70,26 +70,34 @@ STEP=$!
 
 # The pid of rank 0 (the server) on this node: the distray of this job whose MPI rank is 0.
 # The signal goes to it alone; launchers do not all forward SIGUSR1 to their ranks.
+# A binary replaced on disk while the job runs (a rebuild) shows as "PATH (deleted)".
 rank0_pid() {
-  local p env rank exe
+  local p env rank exe x
   exe=$(readlink -f "$DISTRAY")
   for p in /proc/[0-9]*; do
-    [ "$(readlink "$p/exe" 2>/dev/null)" = "$exe" ] || continue
+    x=$(readlink "$p/exe" 2>/dev/null) || continue
+    [ "$x" = "$exe" ] || [ "$x" = "$exe (deleted)" ] || continue
     env=$(tr '\0' '\n' <"$p/environ" 2>/dev/null) || continue
     grep -qx "SLURM_JOB_ID=${SLURM_JOB_ID:-}" <<<"$env" || continue
     rank=$(grep -m1 -E '^(OMPI_COMM_WORLD_RANK|PMIX_RANK)=' <<<"$env" | cut -d= -f2)
     [ -n "$rank" ] || rank=$(grep -m1 '^SLURM_PROCID=' <<<"$env" | cut -d= -f2)
     if [ "$rank" = 0 ]; then
       echo "${p#/proc/}"
-      return
+      # An explicit status: in a trap handler a bare `return` gives the status from before
+      # the trap (wait's 138), not the echo's.
+      return 0
     fi
   done
+  return 1
 }
 SIGNALLED=0
 on_usr1() {
   SIGNALLED=1
-  local pid
-  pid=$(rank0_pid)
+  local pid tries=0
+  # Look again for a few seconds: a loaded node may be slow to show the rank in /proc.
+  until pid=$(rank0_pid) || [ $((tries += 1)) -gt 10 ]; do
+    sleep 0.2
+  done
   echo "render.sbatch: SIGUSR1: asking rank 0 (pid ${pid:-not found}) to checkpoint"
   if [ -n "$pid" ]; then
     kill -USR1 "$pid" 2>/dev/null
