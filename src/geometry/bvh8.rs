@@ -24,18 +24,33 @@ use obvhs::cwbvh::node::CwBvhNode;
 const FAR_SCALE: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 /// A child reference with this bit set is a leaf (its low bits index `Bvh8::leaves`).
-const LEAF: u32 = 1 << 31;
+pub(super) const LEAF: u32 = 1 << 31;
 /// The reference of an empty child slot.
-const EMPTY: u32 = u32::MAX;
+pub(super) const EMPTY: u32 = u32::MAX;
 
 /// One node: eight child boxes, plane by plane.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
-struct Node8 {
+pub(super) struct Node8 {
     /// `planes[2·axis + side][child]`: side 0 = min, 1 = max. Empty slots hold `(+∞, −∞)`.
-    planes: [[f32; 8]; 6],
+    pub(super) planes: [[f32; 8]; 6],
     /// Per child: a node index, `LEAF | leaf index`, or `EMPTY`.
-    child: [u32; 8],
+    pub(super) child: [u32; 8],
+}
+
+impl Node8 {
+    /// A node with eight empty slots.
+    pub(super) const EMPTY: Node8 = Node8 {
+        planes: [
+            [f32::INFINITY; 8],
+            [f32::NEG_INFINITY; 8],
+            [f32::INFINITY; 8],
+            [f32::NEG_INFINITY; 8],
+            [f32::INFINITY; 8],
+            [f32::NEG_INFINITY; 8],
+        ],
+        child: [EMPTY; 8],
+    };
 }
 
 /// A leaf: a run of primitives, in the CWBVH's `primitive_indices` order.
@@ -98,6 +113,16 @@ impl Bvh8 {
         let mut leaves = Vec::new();
         let nodes: Vec<Node8> = bvh.nodes.iter().map(|n| decode(n, &mut leaves)).collect();
         let depth = depth_of(&bvh.nodes, 0);
+        Bvh8 {
+            nodes,
+            leaves,
+            stack_size: 7 * depth + 1,
+        }
+    }
+
+    /// A tree of `nodes` (the root first) of `depth` levels, with `leaves` (empty when the
+    /// leaves are indexed otherwise).
+    pub(super) fn from_nodes(nodes: Vec<Node8>, leaves: Vec<Leaf>, depth: usize) -> Self {
         Bvh8 {
             nodes,
             leaves,

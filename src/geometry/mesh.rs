@@ -4,6 +4,7 @@
 //! neighbouring BVH leaves together, so a leaf is one SIMD test and a packet is one cache line
 //! and a half; `order` maps a packet lane back to the file's triangle index for attributes.
 use super::bvh8::{BoxRay, Bvh8, Visit};
+use super::collapse;
 use super::tri_packet::{PACKET, TriPacket};
 use super::triangle::{TriHit, WatertightRay};
 use crate::mesh::MeshData;
@@ -23,8 +24,6 @@ pub struct Mesh {
     pub data: MeshData,
     /// The triangles' vertices, four to a packet.
     packets: Vec<TriPacket>,
-    /// Per BVH leaf, the packet that holds its triangles (with those of neighbouring leaves).
-    leaf_packet: Vec<u32>,
     /// Packet lane (`PACKET·leaf + lane`) -> triangle index in `data.triangles`.
     order: Vec<u32>,
     /// Triangles in the BVH (pre-split triangles count once per leaf they are in).
@@ -85,14 +84,8 @@ impl Mesh {
                 ids.push(i as u32);
             }
         }
-        let (bvh, packets, order, leaf_packet, bounds) = if prims.is_empty() {
-            (
-                Bvh8::default(),
-                Vec::new(),
-                Vec::new(),
-                Vec::new(),
-                Aabb::empty(),
-            )
+        let (bvh, packets, order, bounds) = if prims.is_empty() {
+            (Bvh8::default(), Vec::new(), Vec::new(), Aabb::empty())
         } else {
             // Small meshes get the best tree; large ones obvhs's fast build. On the 1M-triangle
             // sphere its very fast build is 20% quicker and traces as fast, but on the `ply`
@@ -103,51 +96,31 @@ impl Mesh {
             } else {
                 obvhs::BvhBuildParams::fast_build()
             };
-            let cw = obvhs::cwbvh::builder::build_cwbvh_from_tris(
-                &prims,
-                params,
-                &mut std::time::Duration::default(),
-            );
-            let bvh = Bvh8::new(&cw);
-            // Consecutive leaves (siblings first: a node's leaves are consecutive) share a
-            // packet while their triangles fit; a leaf never straddles two packets.
-            let mut packets = Vec::with_capacity(bvh.leaves.len() / 2 + 1);
-            let mut order = Vec::with_capacity(bvh.leaves.len() * 2 + PACKET);
-            let mut leaf_packet = Vec::with_capacity(bvh.leaves.len());
+            let (bvh2, margin) = build_bvh2(&prims, &params);
+            let bounds = *bvh2.nodes[0].aabb();
+            let c = collapse::collapse(&bvh2, margin);
+            drop(bvh2);
+            // One packet per leaf, in leaf order.
+            let mut packets = Vec::with_capacity(c.leaves.len());
+            let mut order = Vec::with_capacity(c.leaves.len() * PACKET);
             let mut tris: Vec<[Vec3A; 3]> = Vec::with_capacity(PACKET);
-            let mut flush = |tris: &mut Vec<[Vec3A; 3]>, ids: &mut Vec<u32>| {
-                if !tris.is_empty() {
-                    packets.push(TriPacket::new(tris));
-                    order.extend(ids.iter().copied());
-                    order.extend(std::iter::repeat_n(u32::MAX, PACKET - ids.len()));
-                    tris.clear();
-                    ids.clear();
-                }
-            };
-            let mut lane_ids = Vec::with_capacity(PACKET);
-            let mut packet_count = 0u32;
-            for leaf in &bvh.leaves {
-                let range = leaf.first as usize..(leaf.first + leaf.count) as usize;
-                let members = &cw.primitive_indices[range];
-                if tris.len() + members.len() > PACKET {
-                    flush(&mut tris, &mut lane_ids);
-                    packet_count += 1;
-                }
-                leaf_packet.push(packet_count);
+            for &(first, count) in &c.leaves {
+                let members = &c.order[first as usize..(first + count) as usize];
+                tris.clear();
                 for &p in members {
                     let t = &prims[p as usize];
                     tris.push([t.v0, t.v1, t.v2]);
-                    lane_ids.push(ids[p as usize]);
+                    order.push(ids[p as usize]);
                 }
+                order.extend(std::iter::repeat_n(u32::MAX, PACKET - members.len()));
+                packets.push(TriPacket::new(&tris));
             }
-            flush(&mut tris, &mut lane_ids);
-            (bvh, packets, order, leaf_packet, cw.total_aabb)
+            (c.bvh, packets, order, bounds)
         };
         let triangles = order.iter().filter(|&&i| i != u32::MAX).count();
         Ok(Mesh {
             data,
             packets,
-            leaf_packet,
             order,
             triangles,
             bvh,
@@ -193,16 +166,8 @@ impl Mesh {
             .map(|(lane, h)| (index * PACKET as u32 + lane as u32, h))
         };
         let mut best: Option<(u32, TriHit)> = None;
-        // A packet already tested holds no hit closer than the one found since: skip it when
-        // the next leaf shares it.
-        let mut last = u32::MAX;
         let ray = BoxRay::new(wr.origin(), d);
-        self.bvh.traverse(&ray, tmax, |leaf, tmax| {
-            let index = self.leaf_packet[leaf as usize];
-            if index == last {
-                return Visit::Continue;
-            }
-            last = index;
+        self.bvh.traverse(&ray, tmax, |index, tmax| {
             match test(index, tmax) {
                 Some(h) => {
                     best = Some(h);
@@ -247,13 +212,7 @@ impl Mesh {
         };
         let ray = BoxRay::new(wr.origin(), d);
         let mut hit = false;
-        let mut last = u32::MAX;
-        self.bvh.traverse_any(&ray, tmax, |leaf, tmax| {
-            let index = self.leaf_packet[leaf as usize];
-            if index == last {
-                return Visit::Continue;
-            }
-            last = index;
+        self.bvh.traverse_any(&ray, tmax, |index, tmax| {
             if test(index, tmax) {
                 hit = true;
                 Visit::Stop
@@ -315,4 +274,59 @@ impl Mesh {
         };
         (pos, ng, ns, uv)
     }
+}
+
+/// obvhs's BVH2 of `prims` as its CWBVH builder makes it (PLOC, with pre-split boxes if
+/// `params` asks, then reinsertion), with one primitive per leaf; and the margin that the
+/// collapse must add to its boxes (nonzero with pre-split boxes, whose clipped corners are
+/// rounded: 2⁻¹⁸ of the largest coordinate, about 32 ulps there).
+fn build_bvh2(
+    prims: &[obvhs::triangle::Triangle],
+    params: &obvhs::BvhBuildParams,
+) -> (obvhs::bvh2::Bvh2, f32) {
+    use obvhs::ploc::PlocBuilder;
+    let indices: Vec<u32> = (0..prims.len() as u32).collect();
+    let mut margin = 0.0;
+    let mut bvh2 = if params.pre_split {
+        let mut largest = 0.0f32;
+        let mut avg = 0.0f32;
+        let mut aabbs: Vec<Aabb> = prims
+            .iter()
+            .map(|t| {
+                let b = t.aabb();
+                let h = b.half_area();
+                largest = largest.max(h);
+                avg += h;
+                b
+            })
+            .collect();
+        avg /= prims.len() as f32;
+        let mut indices = indices;
+        obvhs::splits::split_aabbs_preset(&mut aabbs, &mut indices, prims, avg, largest);
+        let bvh2 = PlocBuilder::with_capacity(aabbs.len()).build(
+            params.ploc_search_distance,
+            &aabbs,
+            indices,
+            params.sort_precision,
+            params.search_depth_threshold,
+        );
+        let b = bvh2.nodes[0].aabb();
+        margin = b.min.abs().max(b.max.abs()).max_element() * (1.0 / 262_144.0);
+        bvh2
+    } else {
+        PlocBuilder::with_capacity(prims.len()).build(
+            params.ploc_search_distance,
+            prims,
+            indices,
+            params.sort_precision,
+            params.search_depth_threshold,
+        )
+    };
+    bvh2.uses_spatial_splits = params.pre_split;
+    obvhs::bvh2::reinsertion::ReinsertionOptimizer::default().run(
+        &mut bvh2,
+        params.reinsertion_batch_ratio,
+        None,
+    );
+    (bvh2, margin)
 }

@@ -6,6 +6,7 @@
 //! into its space. Infinite planes cannot be bounded and are tested beside it.
 pub mod accel;
 pub mod bvh8;
+pub mod collapse;
 pub mod lanes;
 pub mod mesh;
 pub mod plane;
