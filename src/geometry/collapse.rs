@@ -44,64 +44,70 @@ struct Decision {
     right: u8,
 }
 
-/// The collapsed tree: nodes, and per leaf the range of `order` that holds its primitives.
-pub struct Collapsed {
-    pub bvh: Bvh8,
-    /// Per leaf, in leaf-index order: `(first, count)` in `order`.
-    pub leaves: Vec<(u32, u32)>,
-    /// Primitive indices (the BVH2's `primitive_indices` values), leaf by leaf. A primitive
-    /// whose box was split appears once per leaf it is in.
-    pub order: Vec<u32>,
-}
-
 /// Collapses `bvh2` (whose leaves hold one primitive each). `margin` is added to every plane
 /// (before the one-ulp widening): zero when the leaf boxes are exact, positive when they come
-/// from split primitive boxes, whose clipped corners are rounded.
-pub fn collapse(bvh2: &Bvh2, margin: f32) -> Collapsed {
+/// from split primitive boxes, whose clipped corners are rounded. `leaf(primitives)` is called
+/// once per leaf, in leaf-index order, with its primitives (the BVH2's `primitive_indices`
+/// values; a split primitive appears once per leaf it is in).
+pub fn collapse<F: FnMut(&[u32])>(bvh2: &Bvh2, margin: f32, leaf: F) -> Bvh8 {
     let nodes2 = &bvh2.nodes;
     if nodes2.is_empty() {
-        return Collapsed {
-            bvh: Bvh8::default(),
-            leaves: Vec::new(),
-            order: Vec::new(),
-        };
+        return Bvh8::default();
     }
-    // Pre-order (parents before children), then the programme in reverse.
-    let mut pre = Vec::with_capacity(nodes2.len());
-    let mut stack = vec![0u32];
-    while let Some(n) = stack.pop() {
-        pre.push(n);
-        let node = &nodes2[n as usize];
-        if node.prim_count == 0 {
-            stack.push(node.first_index + 1);
-            stack.push(node.first_index);
-        }
-    }
-    let mut cost = vec![[0.0f32; 7]; nodes2.len()];
-    let mut dec = vec![[Decision::default(); 7]; nodes2.len()];
-    let mut count = vec![0u8; nodes2.len()];
-    let leaf_cost = |area: f32, n: usize| {
-        if n <= MAX_LEAF {
-            area * (LEAF_COST + PRIM_COST * n as f32)
-        } else {
-            f32::INFINITY
-        }
+    // The output's room first, so that the tables freed below do not sit under it.
+    let nodes = Vec::with_capacity(nodes2.len() / 16 + 1);
+    let mut dp = Programme {
+        nodes2,
+        // Per node: the costs for 1..=7 slots.
+        cost: vec![[0.0f32; 7]; nodes2.len()],
+        dec: vec![[Decision::default(); 7]; nodes2.len()],
     };
-    for &n in pre.iter().rev() {
-        let n = n as usize;
-        let node = &nodes2[n];
+    dp.solve(0);
+    let Programme { cost, dec, .. } = dp;
+    drop(cost);
+    let mut e = Emit {
+        bvh2,
+        dec: &dec,
+        margin,
+        nodes,
+        leaves: 0,
+        leaf,
+        members: Vec::with_capacity(MAX_LEAF + 1),
+        unique: Vec::with_capacity(MAX_LEAF),
+    };
+    let depth = e.run();
+    Bvh8::from_nodes(e.nodes, Vec::new(), depth)
+}
+
+/// The first pass: the cost table, bottom up.
+struct Programme<'a> {
+    nodes2: &'a [obvhs::bvh2::node::Bvh2Node],
+    cost: Vec<[f32; 7]>,
+    dec: Vec<[Decision; 7]>,
+}
+
+/// The cost of a leaf of `n` primitives and half area `area` (infinite above [`MAX_LEAF`]).
+fn leaf_cost(area: f32, n: usize) -> f32 {
+    if n <= MAX_LEAF {
+        area * (LEAF_COST + PRIM_COST * n as f32)
+    } else {
+        f32::INFINITY
+    }
+}
+
+impl Programme<'_> {
+    /// Fills the rows of subtree `n`; returns its primitive count.
+    fn solve(&mut self, n: usize) -> usize {
+        let node = &self.nodes2[n];
         let area = node.aabb().half_area();
         if node.prim_count != 0 {
             let c = node.prim_count as usize;
-            count[n] = c.min(255) as u8;
-            cost[n] = [leaf_cost(area, c); 7];
-            dec[n] = [Decision::default(); 7];
-            continue;
+            self.cost[n] = [leaf_cost(area, c); 7];
+            return c;
         }
         let (l, r) = (node.first_index as usize, node.first_index as usize + 1);
-        let c = count[l] as usize + count[r] as usize;
-        count[n] = c.min(255) as u8;
-        let (cl, cr) = (cost[l], cost[r]);
+        let c = self.solve(l) + self.solve(r);
+        let (cl, cr) = (self.cost[l], self.cost[r]);
         // One slot: a leaf, or a node whose eight slots the children share.
         let mut spread = f32::INFINITY;
         let (mut sl, mut sr) = (0u8, 6u8);
@@ -142,47 +148,26 @@ pub fn collapse(bvh2: &Bvh2, margin: f32) -> Collapsed {
                 }
             }
         }
-        cost[n] = row_cost;
-        dec[n] = row;
-    }
-    drop(cost);
-    drop(pre);
-
-    let mut e = Emit {
-        bvh2,
-        dec: &dec,
-        margin,
-        nodes: Vec::with_capacity(nodes2.len() / 16 + 1),
-        leaves: Vec::with_capacity(nodes2.len() / 5 + 1),
-        order: Vec::with_capacity(nodes2.len() / 2 + 1),
-        members: Vec::with_capacity(MAX_LEAF + 1),
-    };
-    let depth = e.run();
-    let Emit {
-        nodes,
-        leaves,
-        order,
-        ..
-    } = e;
-    Collapsed {
-        bvh: Bvh8::from_nodes(nodes, Vec::new(), depth),
-        leaves,
-        order,
+        self.cost[n] = row_cost;
+        self.dec[n] = row;
+        c
     }
 }
 
 /// The second pass: nodes and leaves from the decisions, top down.
-struct Emit<'a> {
+struct Emit<'a, F> {
     bvh2: &'a Bvh2,
     dec: &'a [[Decision; 7]],
     margin: f32,
     nodes: Vec<Node8>,
-    leaves: Vec<(u32, u32)>,
-    order: Vec<u32>,
+    /// Leaves made so far.
+    leaves: u32,
+    leaf: F,
     members: Vec<u32>,
+    unique: Vec<u32>,
 }
 
-impl Emit<'_> {
+impl<F: FnMut(&[u32])> Emit<'_, F> {
     /// Builds the tree; returns its depth in nodes.
     fn run(&mut self) -> usize {
         let root = &self.bvh2.nodes[0];
@@ -201,7 +186,12 @@ impl Emit<'_> {
             let mut len = 0;
             let node = &self.bvh2.nodes[n2];
             let d0 = self.dec[n2][0];
-            self.gather(node.first_index as usize, d0.left as usize, &mut slots, &mut len);
+            self.gather(
+                node.first_index as usize,
+                d0.left as usize,
+                &mut slots,
+                &mut len,
+            );
             self.gather(
                 node.first_index as usize + 1,
                 d0.right as usize,
@@ -247,17 +237,16 @@ impl Emit<'_> {
             if is_leaf {
                 self.members.clear();
                 self.collect(c);
-                let first = self.order.len() as u32;
-                for i in 0..self.members.len() {
-                    let p = self.members[i];
+                self.unique.clear();
+                for &p in &self.members {
                     // A split primitive can fall into one leaf twice: keep it once.
-                    if !self.order[first as usize..].contains(&p) {
-                        self.order.push(p);
+                    if !self.unique.contains(&p) {
+                        self.unique.push(p);
                     }
                 }
-                let count = self.order.len() as u32 - first;
-                self.leaves.push((first, count));
-                node.child[s] = LEAF | (self.leaves.len() as u32 - 1);
+                (self.leaf)(&self.unique);
+                node.child[s] = LEAF | self.leaves;
+                self.leaves += 1;
             } else {
                 let i = self.nodes.len();
                 self.nodes.push(Node8::EMPTY);

@@ -1,8 +1,9 @@
-//! A triangle mesh with its own CWBVH: the bottom level of the two-level BVH.
+//! A triangle mesh with its own BVH8: the bottom level of the two-level BVH.
 //!
-//! Triangle vertices are stored a second time, four triangles to a packet, the triangles of
-//! neighbouring BVH leaves together, so a leaf is one SIMD test and a packet is one cache line
-//! and a half; `order` maps a packet lane back to the file's triangle index for attributes.
+//! obvhs builds a BVH2, which [`collapse`] turns into an eight-wide tree whose leaves hold up
+//! to four triangles. Triangle vertices are stored a second time, one leaf to a four-lane
+//! packet, so a leaf is one SIMD test and a packet is one cache line and a half; `order` maps
+//! a packet lane back to the file's triangle index for attributes.
 use super::bvh8::{BoxRay, Bvh8, Visit};
 use super::collapse;
 use super::tri_packet::{PACKET, TriPacket};
@@ -15,7 +16,7 @@ use obvhs::aabb::Aabb;
 /// Meshes with fewer triangles than this get obvhs's slowest, best build.
 const SLOW_BUILD_BELOW: usize = 100_000;
 /// An upper bound on the build's peak memory per triangle: obvhs's triangles, boxes, Morton
-/// codes, BVH2 and CWBVH nodes, and the packets. Loading and building the 1M-triangle sphere
+/// codes and BVH2, the collapse's cost table, the nodes and the packets. Loading and building the 1M-triangle sphere
 /// peaks at 310 MiB resident in all (docs/performance.md), about 310 bytes a triangle.
 const BUILD_BYTES_PER_TRIANGLE: usize = 512;
 
@@ -28,7 +29,7 @@ pub struct Mesh {
     order: Vec<u32>,
     /// Triangles in the BVH (pre-split triangles count once per leaf they are in).
     triangles: usize,
-    /// obvhs's CWBVH, decoded for traversal.
+    /// The eight-wide tree; leaf `i` is packet `i`.
     bvh: Bvh8,
     pub bounds: Aabb,
     /// Seconds spent building the BVH.
@@ -98,14 +99,11 @@ impl Mesh {
             };
             let (bvh2, margin) = build_bvh2(&prims, &params);
             let bounds = *bvh2.nodes[0].aabb();
-            let c = collapse::collapse(&bvh2, margin);
-            drop(bvh2);
             // One packet per leaf, in leaf order.
-            let mut packets = Vec::with_capacity(c.leaves.len());
-            let mut order = Vec::with_capacity(c.leaves.len() * PACKET);
+            let mut packets = Vec::with_capacity(prims.len() / 2);
+            let mut order = Vec::with_capacity(prims.len() / 2 * PACKET);
             let mut tris: Vec<[Vec3A; 3]> = Vec::with_capacity(PACKET);
-            for &(first, count) in &c.leaves {
-                let members = &c.order[first as usize..(first + count) as usize];
+            let bvh = collapse::collapse(&bvh2, margin, |members| {
                 tris.clear();
                 for &p in members {
                     let t = &prims[p as usize];
@@ -114,8 +112,11 @@ impl Mesh {
                 }
                 order.extend(std::iter::repeat_n(u32::MAX, PACKET - members.len()));
                 packets.push(TriPacket::new(&tris));
-            }
-            (c.bvh, packets, order, bounds)
+            });
+            packets.shrink_to_fit();
+            order.shrink_to_fit();
+            drop(bvh2);
+            (bvh, packets, order, bounds)
         };
         let triangles = order.iter().filter(|&&i| i != u32::MAX).count();
         Ok(Mesh {
@@ -167,15 +168,14 @@ impl Mesh {
         };
         let mut best: Option<(u32, TriHit)> = None;
         let ray = BoxRay::new(wr.origin(), d);
-        self.bvh.traverse(&ray, tmax, |index, tmax| {
-            match test(index, tmax) {
+        self.bvh
+            .traverse(&ray, tmax, |index, tmax| match test(index, tmax) {
                 Some(h) => {
                     best = Some(h);
                     Visit::Closer(h.1.t)
                 }
                 None => Visit::Continue,
-            }
-        });
+            });
         best.map(|(slot, h)| MeshHit {
             tri: self.order[slot as usize],
             slot,

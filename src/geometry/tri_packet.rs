@@ -5,7 +5,7 @@
 use super::triangle::{TriHit, WatertightRay, edge_f64, mixed_signs};
 use glam::{BVec4A, Vec3A, Vec4};
 
-/// Triangles per packet (a CWBVH leaf holds at most three).
+/// Triangles per packet: a mesh's BVH leaf holds at most this many.
 pub const PACKET: usize = 4;
 
 /// Up to four triangles: `v[vertex][axis]` holds that coordinate of the four triangles' vertex.
