@@ -43,16 +43,13 @@ pub fn run(a: BenchRaysArgs) -> Result<()> {
             .collect();
         let isa = crate::render::isa::current();
         let start = std::time::Instant::now();
-        let hits = isa.run(
-            #[inline(always)]
-            || {
-                let mut hits = 0u64;
-                for (o, d) in &rays {
-                    hits += mesh.intersect(*o, *d, f32::INFINITY).is_some() as u64;
-                }
-                hits
-            },
-        );
+        let hits = isa.run(|| {
+            let mut hits = 0u64;
+            for (o, d) in &rays {
+                hits += mesh.intersect(*o, *d, f32::INFINITY).is_some() as u64;
+            }
+            hits
+        });
         let s = start.elapsed().as_secs_f64();
         let kind = path.file_stem().and_then(|s| s.to_str()).unwrap_or("rays");
         println!(

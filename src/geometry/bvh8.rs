@@ -5,9 +5,8 @@
 //! topology and leaves unchanged), each node's quantised child boxes decoded once and widened by
 //! one ulp so they stay conservative. Either way the boxes are stored plane by plane in eight
 //! lanes, one per child. The traversal:
-//! - tests all eight children of a node in one pass (one 256-bit operation per step with AVX2,
-//!   two 128-bit ones otherwise), with the near and far planes chosen once per ray from the
-//!   signs of its direction;
+//! - tests all eight children of a node in one pass, two groups of four SIMD lanes, with the
+//!   near and far planes chosen once per ray from the signs of its direction;
 //! - visits the children it hits nearest first, pushing the others with their entry distance;
 //! - drops a popped entry whose distance is already beyond the closest hit (cull on pop).
 //!
@@ -18,8 +17,8 @@
 //! The slab test is the robust one of pbrt-v4: the true reciprocal direction (infinities
 //! allowed), NaNs (a ray in a slab's plane) ignored by the operand order of `min`/`max`, and
 //! the far distance enlarged by `1 + 2γ₃` so rounding never loses a box the ray touches.
-use super::lanes::{max, min};
-use glam::Vec3A;
+use super::lanes::{max4, min4};
+use glam::{Vec3A, Vec4};
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::node::CwBvhNode;
 
@@ -261,31 +260,33 @@ impl Bvh8 {
 
 impl Node8 {
     /// The mask of children whose boxes the ray enters before `tmax`, and their entry
-    /// distances. The eight lanes are written lane by lane for the compiler to vectorise: one
-    /// 256-bit operation per step with AVX2, two 128-bit ones with SSE2, the same IEEE
-    /// operations either way.
+    /// distances. The eight lanes are two groups of four, each one SIMD operation per step.
     #[inline(always)]
     fn intersect(&self, ray: &BoxRay, tmax: f32) -> (u32, [f32; 8]) {
-        let mut tn = [0.0f32; 8];
-        let mut tf = [f32::INFINITY; 8];
-        for a in 0..3 {
-            // `% 6` keeps the indices in range without bounds checks.
-            let near = &self.planes[ray.near[a] % 6];
-            let far = &self.planes[(ray.near[a] ^ 1) % 6];
-            let (o, inv) = (ray.o[a], ray.inv[a]);
-            for l in 0..8 {
-                // `max`/`min` return their second operand when the first is NaN.
-                tn[l] = max((near[l] - o) * inv, tn[l]);
-                tf[l] = min((far[l] - o) * inv, tf[l]);
-            }
-        }
-        // The far distances are enlarged once, after their minimum: scaling by a positive
-        // constant is monotonic under rounding, so this equals scaling each one.
+        let tmax4 = Vec4::splat(tmax);
         let mut mask = 0u32;
-        for l in 0..8 {
-            mask |= ((tn[l] <= min(tf[l] * FAR_SCALE, tmax)) as u32) << l;
+        let mut tnear = [0.0f32; 8];
+        for h in 0..2 {
+            let mut tn = Vec4::ZERO;
+            let mut tf = Vec4::INFINITY;
+            for a in 0..3 {
+                // `% 6` keeps the indices in range without bounds checks.
+                let near = &self.planes[ray.near[a] % 6];
+                let far = &self.planes[(ray.near[a] ^ 1) % 6];
+                let (o, inv) = (Vec4::splat(ray.o[a]), Vec4::splat(ray.inv[a]));
+                let n = Vec4::from_slice(&near[4 * h..4 * h + 4]);
+                let f = Vec4::from_slice(&far[4 * h..4 * h + 4]);
+                // `max4`/`min4` return their second operand when the first is NaN.
+                tn = max4((n - o) * inv, tn);
+                tf = min4((f - o) * inv, tf);
+            }
+            // The far distances are enlarged once, after their minimum: scaling by a positive
+            // constant is monotonic under rounding, so this equals scaling each one.
+            let tf = min4(tf * FAR_SCALE, tmax4);
+            mask |= tn.cmple(tf).bitmask() << (4 * h);
+            tnear[4 * h..4 * h + 4].copy_from_slice(&tn.to_array());
         }
-        (mask, tn)
+        (mask, tnear)
     }
 }
 

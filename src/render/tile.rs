@@ -35,10 +35,7 @@ pub fn render_tile(
     samples: std::ops::Range<u32>,
     scratch: &mut Scratch,
 ) -> TileResult {
-    super::isa::current().run(
-        #[inline(always)]
-        || render_tile_at(scene, camera, settings, rect, samples, scratch),
-    )
+    super::isa::current().run(|| render_tile_at(scene, camera, settings, rect, samples, scratch))
 }
 
 /// [`render_tile`], inlined into each level's entry.
