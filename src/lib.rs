@@ -31,6 +31,7 @@ pub mod dist;
 #[doc(hidden)]
 pub mod fuzzing;
 pub mod geometry;
+pub mod gltf;
 pub mod image;
 pub mod integrator;
 pub mod light;

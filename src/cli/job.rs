@@ -10,18 +10,22 @@ use crate::dist::server::{CheckpointPlan, ServeOptions};
 use crate::image::{RgbImage, read_image, write_image};
 use crate::os::Root;
 use crate::render::{Film, Settings};
-use crate::scene::{Camera, LoadedScene, load_scene_in};
+use crate::scene::{Camera, LoadedScene, load_scene_with};
 use crate::study::reference::against_reference;
 use anyhow::{Context, Result, bail};
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct JobArgs {
-    /// Scene file (TOML).
+    /// Scene file: TOML, or glTF 2.0 (`.gltf`, `.glb`).
     pub scene: PathBuf,
     /// Camera file, relative to the working directory (overrides the scene's camera).
     #[arg(long)]
     pub camera: Option<PathBuf>,
+    /// A glTF scene's camera: the one on the node of this name [default: the scene's first
+    /// camera, else one that frames the scene].
+    #[arg(long, value_name = "NAME")]
+    pub camera_node: Option<String>,
     /// Output image; the extension picks the format (.png or .exr).
     #[arg(short, long, default_value = "out.png")]
     pub output: PathBuf,
@@ -107,7 +111,12 @@ impl Job {
             );
         }
         let start = std::time::Instant::now();
-        let loaded = load_scene_in(&args.scene, args.camera.as_deref(), root.as_ref())?;
+        let loaded = load_scene_with(
+            &args.scene,
+            args.camera.as_deref(),
+            args.camera_node.as_deref(),
+            root.as_ref(),
+        )?;
         loaded.print_warnings();
         let mut settings = Settings::from_scene(&loaded.defaults);
         if args.preview {
@@ -183,6 +192,7 @@ impl Job {
         Ok(Load {
             scene: name(&self.loaded.scene_path).map_err(anyhow::Error::msg)?,
             camera: name(&self.loaded.camera_path).map_err(anyhow::Error::msg)?,
+            camera_node: self.args.camera_node.clone().unwrap_or_default(),
             settings: self.settings,
             files,
         })

@@ -522,6 +522,7 @@ mod tests {
             load: Load {
                 scene: "scenes/a.toml".into(),
                 camera: "cameras/a.toml".into(),
+                camera_node: String::new(),
                 settings,
                 files: vec![FileHash {
                     path: "scenes/a.toml".into(),

@@ -21,7 +21,7 @@ use std::ops::Range;
 /// Bumped whenever an encoding or its meaning changes. 2: `Traced::sum_sq` carries each
 /// pixel's spread estimate ([`crate::render::film::task_spread`]), no longer its
 /// sum of squared samples.
-pub const VERSION: u16 = 2;
+pub const VERSION: u16 = 3;
 
 /// The default limit on one frame, checked before anything is allocated.
 pub const DEFAULT_MAX_FRAME: usize = 64 << 20;
@@ -39,6 +39,8 @@ pub struct FileHash {
 pub struct Load {
     pub scene: String,
     pub camera: String,
+    /// A glTF scene's camera by its node's name (`--camera-node`); empty for the default.
+    pub camera_node: String,
     pub settings: Settings,
     /// The scene file, the camera file and every asset, in that order.
     pub files: Vec<FileHash>,
@@ -142,6 +144,8 @@ impl Message {
                     4 + l.scene.len()
                         + 4
                         + l.camera.len()
+                        + 4
+                        + l.camera_node.len()
                         + SETTINGS_LEN
                         + 4
                         + l.files.iter().map(|f| 4 + f.path.len() + 32).sum::<usize>()
@@ -174,6 +178,7 @@ impl Message {
             Message::Load(l) => {
                 w.str(&l.scene);
                 w.str(&l.camera);
+                w.str(&l.camera_node);
                 write_settings(&mut w, &l.settings);
                 w.u32(l.files.len() as u32);
                 for f in &l.files {
@@ -221,6 +226,7 @@ impl Message {
             Kind::Load => {
                 let scene = r.str("scene path")?;
                 let camera = r.str("camera path")?;
+                let camera_node = r.str("camera node")?;
                 let settings = read_settings(&mut r)?;
                 let n = r.u32("file count")? as usize;
                 // Each entry takes at least 36 bytes: refuse counts the payload cannot hold.
@@ -239,6 +245,7 @@ impl Message {
                 Message::Load(Box::new(Load {
                     scene,
                     camera,
+                    camera_node,
                     settings,
                     files,
                 }))
@@ -423,6 +430,7 @@ mod tests {
             Message::Load(Box::new(Load {
                 scene: "scenes/cornell.toml".into(),
                 camera: "cameras/a camera é.toml".into(),
+                camera_node: "Camera".into(),
                 settings: settings(),
                 files: vec![
                     FileHash {

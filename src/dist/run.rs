@@ -37,6 +37,7 @@ pub fn render_local_workers(
     let load = Load {
         scene: String::new(),
         camera: String::new(),
+        camera_node: String::new(),
         settings: *settings,
         files: Vec::new(),
     };

@@ -9,7 +9,7 @@ use super::transport::{TransportError, WorkerEvent, WorkerLink};
 use crate::integrator::Scratch;
 use crate::os::{Root, host};
 use crate::render::{Settings, render_tile};
-use crate::scene::{Camera, Scene, load_scene_in};
+use crate::scene::{Camera, Scene, load_scene_with};
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
 use std::sync::Mutex;
@@ -89,8 +89,9 @@ impl SceneSource for FromDisk {
             .collect::<Result<Vec<_>, String>>()?;
         let (scene, camera) = (path(&load.scene)?, path(&load.camera)?);
         hash::verify(&files)?;
-        let loaded =
-            load_scene_in(&scene, Some(&camera), self.root.as_ref()).map_err(|e| e.to_string())?;
+        let node = (!load.camera_node.is_empty()).then_some(load.camera_node.as_str());
+        let loaded = load_scene_with(&scene, Some(&camera), node, self.root.as_ref())
+            .map_err(|e| e.to_string())?;
         let s = &load.settings;
         let camera = Camera::new(&loaded.camera, s.width, s.height)
             .map_err(|m| format!("{}: {m}", load.camera))?;

@@ -73,10 +73,31 @@ pub(crate) fn read_file(
     space: ColorSpace,
     max_side: u32,
 ) -> Result<RgbImage, ReadError> {
-    let mut reader = ::image::ImageReader::open(path)
+    let reader = ::image::ImageReader::open(path)
         .map_err(ReadError::Io)?
         .with_guessed_format()
         .map_err(ReadError::Io)?;
+    read_from(reader, space, max_side)
+}
+
+/// [`read_file`] for PNG or JPEG bytes in memory (an image inside a glTF file).
+pub(crate) fn read_bytes(
+    bytes: &[u8],
+    space: ColorSpace,
+    max_side: u32,
+) -> Result<RgbImage, ReadError> {
+    let reader = ::image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(ReadError::Io)?;
+    read_from(reader, space, max_side)
+}
+
+/// The rest of [`read_file`] and [`read_bytes`], once the format is known.
+fn read_from<R: std::io::BufRead + std::io::Seek>(
+    mut reader: ::image::ImageReader<R>,
+    space: ColorSpace,
+    max_side: u32,
+) -> Result<RgbImage, ReadError> {
     // The size is checked below instead; the crate's default allocation limit (512 MiB)
     // would refuse images we accept.
     reader.no_limits();

@@ -30,7 +30,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 pub use decode::ColorSpace;
-pub(crate) use decode::{ReadError, read_file};
+pub(crate) use decode::{ReadError, read_bytes, read_file};
 pub use diff::{DiffReport, diff_files, diff_images};
 
 /// A linear RGB image, row-major from the top-left pixel.

@@ -495,7 +495,7 @@ fn available_note(kind: IndexKind, available: usize, before_line: bool) -> Strin
 
 /// Checks the invariants listed in the module doc that do not need a file position, and
 /// normalises the normals. Both loaders end here.
-fn finish(path: &Path, mut mesh: MeshData) -> Result<MeshData, MeshError> {
+pub(crate) fn finish(path: &Path, mut mesh: MeshData) -> Result<MeshData, MeshError> {
     if mesh.triangles.is_empty() {
         return Err(MeshError::NoFaces {
             path: path.to_path_buf(),

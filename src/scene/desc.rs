@@ -170,6 +170,9 @@ pub struct TextureDesc {
     pub wrap: Option<String>,
     /// UV repeats (image, checker) or world frequency (turbulence, marble).
     pub scale: Option<f32>,
+    /// Image: a colour in [0, 1] that multiplies every texel (default white), as a glTF
+    /// material's factor multiplies its texture.
+    pub tint: Option<[f32; 3]>,
     /// Checker: the colours of even and odd squares.
     pub even: Option<[f32; 3]>,
     pub odd: Option<[f32; 3]>,
@@ -202,6 +205,8 @@ pub enum ShapeKind {
     Quad,
     Plane,
     Mesh,
+    /// A whole glTF scene (`file`), placed by `transform`: its meshes, materials and lights.
+    Gltf,
 }
 
 impl ShapeKind {
@@ -211,6 +216,7 @@ impl ShapeKind {
             ShapeKind::Quad => "quad",
             ShapeKind::Plane => "plane",
             ShapeKind::Mesh => "mesh",
+            ShapeKind::Gltf => "gltf",
         }
     }
 }

@@ -12,7 +12,7 @@ pub mod render_scene;
 pub mod shading_normal;
 pub mod transform;
 
-pub use build::{LoadedScene, load_scene, load_scene_in};
+pub use build::{LoadedScene, load_scene, load_scene_in, load_scene_with};
 pub use camera::Camera;
 pub use error::SceneError;
 pub use render_scene::{Scene, SurfaceHit};

@@ -122,6 +122,7 @@ fn load(scene: &str, camera: &str) -> Load {
     Load {
         scene: scene.into(),
         camera: camera.into(),
+        camera_node: String::new(),
         settings: Settings {
             width: 8,
             height: 8,

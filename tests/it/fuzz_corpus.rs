@@ -136,6 +136,7 @@ fn one_of_each() -> Vec<(&'static str, Message)> {
             Message::Load(Box::new(Load {
                 scene: "scenes/cornell.toml".into(),
                 camera: "cameras/cornell.toml".into(),
+                camera_node: String::new(),
                 settings: Settings {
                     width: 64,
                     height: 48,

@@ -50,6 +50,7 @@ fn frame() -> Frame {
         load: Load {
             scene: String::new(),
             camera: String::new(),
+            camera_node: String::new(),
             settings: SETTINGS,
             files: Vec::new(),
         },

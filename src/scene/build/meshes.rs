@@ -66,6 +66,11 @@ impl Builder<'_> {
                 .find(|(_, p)| p.as_ref() == Some(path))
                 .map(|(o, _)| o)
                 .expect("a slot has a user");
+            if let Some(data) = self.virtual_files.meshes.remove(path) {
+                // A glTF mesh, read with its file (which is the asset).
+                slot.data = Some(data);
+                continue;
+            }
             let data = load_mesh(path).map_err(|source| SceneError::Mesh {
                 path: self.parsed.path.clone(),
                 line: line_of(&self.parsed.text, first_user.span().start),
@@ -103,6 +108,9 @@ impl Builder<'_> {
             }
         };
         let p = self.parsed.dir().join(rel);
+        if self.virtual_files.mesh_paths.contains(&p) {
+            return Ok(Some(p));
+        }
         if let Some(r) = self.root {
             r.check(&p).map_err(|m| self.err(o, m))?;
         }

@@ -13,11 +13,14 @@ use crate::light::Distribution1D;
 use crate::math::Rgb;
 use crate::os::Root;
 use glam::{DAffine3, DVec3, Vec3};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use textures::TextureBuilder;
 use toml::Spanned;
 
 mod accel;
+mod gltf_file;
+mod gltf_objects;
 mod keys;
 mod lights;
 mod materials;
@@ -92,6 +95,29 @@ pub fn load_scene_in(
     camera: Option<&Path>,
     root: Option<&Root>,
 ) -> Result<LoadedScene, SceneError> {
+    load_scene_with(path, camera, None, root)
+}
+
+/// As [`load_scene_in`], for a glTF scene (`.gltf`, `.glb`) too: then `camera` is a camera
+/// file, or the glTF file itself (or `None`) for its own camera, `camera_node` picks that
+/// camera by its node's name (see [`gltf_file`]). A TOML scene refuses `camera_node`.
+pub fn load_scene_with(
+    path: &Path,
+    camera: Option<&Path>,
+    camera_node: Option<&str>,
+    root: Option<&Root>,
+) -> Result<LoadedScene, SceneError> {
+    if gltf_file::is_gltf(path) {
+        return gltf_file::load(path, camera, camera_node, root);
+    }
+    if camera_node.is_some() {
+        return Err(SceneError::File {
+            path: path.to_path_buf(),
+            message:
+                "--camera-node picks a camera of a glTF scene; this scene is TOML (use --camera)"
+                    .into(),
+        });
+    }
     let confine = |p: &Path| match root {
         Some(r) => r.check(p).map(|_| ()).map_err(|message| SceneError::File {
             path: p.to_path_buf(),
@@ -113,7 +139,7 @@ pub fn load_scene_in(
     };
     confine(&camera_path)?;
     let cam = parse_camera(&camera_path)?;
-    finish_load(path, parsed, camera_path, cam, root)
+    finish_load(path, parsed, camera_path, cam, root, BTreeMap::new())
 }
 
 /// [`load_scene`] from texts already in memory, as if read from `path` and `camera_path`
@@ -128,17 +154,27 @@ pub fn load_scene_str(
 ) -> Result<LoadedScene, SceneError> {
     let parsed = parse_str(path, text.to_string())?;
     let cam = parse_str(camera_path, camera_text.to_string())?;
-    finish_load(path, parsed, camera_path.to_path_buf(), cam, None)
+    finish_load(
+        path,
+        parsed,
+        camera_path.to_path_buf(),
+        cam,
+        None,
+        BTreeMap::new(),
+    )
 }
 
 /// The rest of [`load_scene_in`], once both files are parsed.
+/// `gltfs` holds glTF files already read, by path (a glTF scene's own file).
 fn finish_load(
     path: &Path,
-    parsed: Parsed<SceneDesc>,
+    mut parsed: Parsed<SceneDesc>,
     camera_path: PathBuf,
     cam: Parsed<CameraFile>,
     root: Option<&Root>,
+    gltfs: BTreeMap<PathBuf, crate::gltf::GltfScene>,
 ) -> Result<LoadedScene, SceneError> {
+    let expanded = gltf_objects::expand(&mut parsed, gltfs, root)?;
     // Render space, as pbrt-v4's camera-world space: the world translated so that the camera
     // is at the origin. Floats are densest near the origin, so a scene far from the world's
     // origin (a Cornell box at 1e5) renders as it would at home; only the input coordinates
@@ -152,6 +188,10 @@ fn finish_load(
         .desc
         .with_points([0.0; 3], to_render_space(look_at, origin, scale).into());
     let mut builder = Builder::new(&parsed, origin, scale, root);
+    builder.assets.extend(expanded.assets);
+    builder.warnings.extend(expanded.warnings);
+    builder.textures.virtual_images = expanded.files.images.clone();
+    builder.virtual_files = expanded.files;
     let scene = builder.build()?;
     let mut files = vec![path.to_path_buf(), camera_path.clone()];
     files.extend(builder.assets.iter().cloned());
@@ -210,6 +250,8 @@ struct Builder<'a> {
     assets: Vec<PathBuf>,
     warnings: Vec<String>,
     textures: TextureBuilder,
+    /// Meshes and images from inside glTF files.
+    virtual_files: gltf_objects::Virtual,
 }
 
 fn rgb(a: [f32; 3]) -> Rgb {
@@ -233,6 +275,7 @@ impl<'a> Builder<'a> {
             assets: Vec::new(),
             warnings: Vec::new(),
             textures,
+            virtual_files: Default::default(),
         }
     }
 

@@ -118,6 +118,9 @@ impl Builder<'_> {
                 let path = mesh.expect("mesh objects have a path");
                 self.mesh(&item, path, mats.len(), slots, top, info)?
             }
+            ShapeKind::Gltf => {
+                return Err(self.err(o, "a gltf object is expanded before it is placed"));
+            }
         };
         let light = match emitter {
             Some(shape) => {
@@ -357,7 +360,7 @@ impl Builder<'_> {
             ShapeKind::Sphere => &["center", "radius"],
             ShapeKind::Quad => &["corner", "edge_u", "edge_v"],
             ShapeKind::Plane => &["point", "normal"],
-            ShapeKind::Mesh => &["mesh", "file"],
+            ShapeKind::Mesh | ShapeKind::Gltf => &["mesh", "file"],
         };
         let present = [
             ("center", d.center.is_some()),

@@ -57,6 +57,18 @@ impl Builder<'_> {
             let od = o.get_ref();
             let ids = match (&od.material, mesh) {
                 (Some(name), _) => vec![self.scene_material(name, o, &mut pal, info)?],
+                (None, Some((path, data)))
+                    if data.parts.is_some() && self.virtual_files.mesh_paths.contains(*path) =>
+                {
+                    // A glTF mesh: its parts name scene materials (the glTF's own, or the
+                    // scene's that override them).
+                    let parts = data.parts.as_deref().expect("checked");
+                    let mut ids = Vec::with_capacity(parts.names.len());
+                    for (name, _) in &parts.names {
+                        ids.push(self.scene_material(name, o, &mut pal, info)?);
+                    }
+                    ids
+                }
                 (None, Some((path, data))) if data.parts.is_some() => {
                     if let Some(ids) = libraries.get(*path) {
                         ids.clone()

@@ -27,6 +27,8 @@ pub struct TextureBuilder {
     pub scale: f32,
     /// Image files outside it are not read.
     pub root: Option<crate::os::Root>,
+    /// Images inside glTF files, by name (`model.glb#/images/2`).
+    pub virtual_images: BTreeMap<PathBuf, Arc<[u8]>>,
 }
 
 impl TextureBuilder {
@@ -49,6 +51,16 @@ impl TextureBuilder {
         scale: f32,
         tint: Rgb,
     ) -> Result<Texture, TextureError> {
+        if let Some(bytes) = self.virtual_images.get(path) {
+            // An image inside a glTF file (the glTF is the asset).
+            let image = self.cache.get_bytes(path, bytes, space)?;
+            return Ok(Texture::Image {
+                image,
+                wrap,
+                scale,
+                tint,
+            });
+        }
         if let Some(r) = &self.root {
             r.check(path).map_err(|m| TextureError::Io {
                 path: path.to_path_buf(),
@@ -81,7 +93,7 @@ impl TextureBuilder {
         let err = |msg: String| parsed.error_at(t.span(), format!("texture `{name}`: {msg}"));
         let d = t.get_ref();
         let allowed: &[&str] = match d.kind {
-            TextureKind::Image => &["file", "wrap", "scale"],
+            TextureKind::Image => &["file", "wrap", "scale", "tint"],
             TextureKind::Checker => &["even", "odd", "scale"],
             TextureKind::Turbulence => &["low", "high", "scale", "octaves", "seed"],
             TextureKind::Marble => &[
@@ -98,6 +110,7 @@ impl TextureBuilder {
             ("file", d.file.is_some()),
             ("wrap", d.wrap.is_some()),
             ("scale", d.scale.is_some()),
+            ("tint", d.tint.is_some()),
             ("even", d.even.is_some()),
             ("odd", d.odd.is_some()),
             ("low", d.low.is_some()),
@@ -150,7 +163,8 @@ impl TextureBuilder {
                     w => return Err(err(format!("`wrap` is \"repeat\" or \"clamp\", not {w:?}"))),
                 };
                 let scale = positive("scale", d.scale, 1.0)?;
-                self.image_file(&parsed.dir().join(file), space, wrap, scale, Rgb::ONE)
+                let tint = colour("tint", d.tint, 1.0)?;
+                self.image_file(&parsed.dir().join(file), space, wrap, scale, tint)
                     .map_err(|e| err(e.to_string()))?
             }
             TextureKind::Checker => Texture::Checker {

@@ -1,6 +1,6 @@
 //! [`TextureCache`]: each texture file decoded once per colour space, shared by every
 //! material that uses it.
-use super::load::load_named;
+use super::load::{load_bytes, load_named};
 use super::{ColorSpace, ImageTexture, TextureError};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -40,6 +40,23 @@ impl TextureCache {
             return Ok(Arc::clone(texture));
         }
         let texture = Arc::new(load_named(&key.0, path, space)?);
+        self.textures.insert(key, Arc::clone(&texture));
+        Ok(texture)
+    }
+
+    /// The texture decoded from `bytes` (an image inside a glTF file), which `name` names
+    /// (`model.glb#/images/2`), decoded on the first request only.
+    pub fn get_bytes(
+        &mut self,
+        name: &Path,
+        bytes: &[u8],
+        space: ColorSpace,
+    ) -> Result<Arc<ImageTexture>, TextureError> {
+        let key = (name.to_path_buf(), space);
+        if let Some(texture) = self.textures.get(&key) {
+            return Ok(Arc::clone(texture));
+        }
+        let texture = Arc::new(load_bytes(name, bytes, space)?);
         self.textures.insert(key, Arc::clone(&texture));
         Ok(texture)
     }

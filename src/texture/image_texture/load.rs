@@ -1,6 +1,6 @@
 //! Loading an [`ImageTexture`] from a file, and [`TextureError`], which names the file.
 use super::{ColorSpace, ImageTexture, MAX_SIDE};
-use crate::image::{ReadError, read_file};
+use crate::image::{ReadError, read_bytes, read_file};
 use std::path::{Path, PathBuf};
 
 impl ImageTexture {
@@ -26,8 +26,25 @@ pub(super) fn load_named(
     name: &Path,
     space: ColorSpace,
 ) -> Result<ImageTexture, TextureError> {
+    texture_of(name, read_file(open, space, MAX_SIDE))
+}
+
+/// Decodes the PNG or JPEG `bytes` (an image inside a glTF file), naming `name` in errors.
+pub(super) fn load_bytes(
+    name: &Path,
+    bytes: &[u8],
+    space: ColorSpace,
+) -> Result<ImageTexture, TextureError> {
+    texture_of(name, read_bytes(bytes, space, MAX_SIDE))
+}
+
+/// The texture of a decode, or its error naming `name`.
+fn texture_of(
+    name: &Path,
+    decoded: Result<crate::image::RgbImage, ReadError>,
+) -> Result<ImageTexture, TextureError> {
     let path = name.to_path_buf();
-    let image = read_file(open, space, MAX_SIDE).map_err(|e| match e {
+    let image = decoded.map_err(|e| match e {
         ReadError::Io(source) => TextureError::Io { path, source },
         ReadError::Decode(source) => TextureError::Decode { path, source },
         ReadError::Empty { width, height } => TextureError::Empty {
