@@ -69,10 +69,9 @@ pub fn run(scene: &Path, camera: Option<&Path>, json: bool) -> Result<()> {
         "lights:     {} point, {} area{}",
         i.point_lights,
         i.area_lights,
-        if i.environment {
-            ", constant environment"
-        } else {
-            ""
+        match &i.environment {
+            Some(e) => format!(", environment {e}"),
+            None => String::new(),
         }
     );
     println!("BVH build:  {:.3} s", i.bvh_build_seconds);

@@ -2,6 +2,10 @@
 //! multiple importance sampling (power heuristic) for area lights, and Russian roulette from
 //! depth 5. `max_depth` counts path segments as Mitsuba 3 does.
 //!
+//! An environment map is one more light: chosen for next-event estimation in proportion to
+//! its power, and where a BSDF-sampled ray escapes its radiance is weighed against the map's
+//! density times its pick probability. A constant environment is added unweighted, as before.
+//!
 //! Russian roulette keeps a path with probability min(1, max β·η²), where η² undoes the
 //! radiance scaling of refractions, as pbrt-v4 does. A lossless path (a mirror, clear glass)
 //! is therefore never culled: light through 50 glass panes takes some 150 segments, and
@@ -9,7 +13,7 @@
 use super::Counters;
 use super::direct::{emitted, sides_agree, unoccluded};
 use crate::geometry::Ray;
-use crate::light::Light;
+use crate::light::{Environment, Light};
 use crate::math::Rgb;
 use crate::math::frame::Frame;
 use crate::math::offset::spawn_origin;
@@ -39,8 +43,23 @@ pub fn radiance(
     while depth < max_depth {
         counters.rays += 1;
         let Some(hit) = scene.intersect(&ray) else {
-            if let Some(env) = scene.environment {
-                l += beta * env;
+            match &scene.environment {
+                Some(Environment::Constant(env)) => l += beta * *env,
+                Some(Environment::Map { map, light }) => {
+                    let d = glam::Vec3::from(ray.d);
+                    let w = match light {
+                        Some(li) if !prev_delta => {
+                            let pick = scene
+                                .light_pick
+                                .as_ref()
+                                .map_or(0.0, |p| p.pmf(*li as usize));
+                            power_heuristic(prev_pdf, pick * map.pdf(d))
+                        }
+                        _ => 1.0,
+                    };
+                    l += beta * map.radiance(d) * w;
+                }
+                None => {}
             }
             break;
         };

@@ -5,10 +5,13 @@
 //! thousand-bounce mirror corridor needs no call stack.
 //!
 //! Rough metal receives direct light only; glossy interreflection needs the path tracer. The
-//! environment is seen by rays that leave the scene, but does not light diffuse surfaces.
+//! environment is seen by rays that leave the scene. A constant environment does not light
+//! diffuse surfaces; an environment map does, as a light in the list (its `samples`
+//! stratified as an area light's).
 use super::direct::{emitted, sides_agree, unoccluded};
 use super::{Counters, Scratch};
 use crate::geometry::Ray;
+use crate::light::Environment;
 use crate::math::Rgb;
 use crate::math::frame::Frame;
 use crate::math::offset::spawn_origin;
@@ -47,8 +50,10 @@ pub fn radiance(
     while let Some(b) = stack.pop() {
         counters.rays += 1;
         let Some(hit) = scene.intersect(&b.ray) else {
-            if let Some(env) = scene.environment {
-                l += b.weight * env;
+            match &scene.environment {
+                Some(Environment::Constant(env)) => l += b.weight * *env,
+                Some(env) => l += b.weight * env.radiance(glam::Vec3::from(b.ray.d)),
+                None => {}
             }
             continue;
         };

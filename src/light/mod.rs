@@ -1,15 +1,23 @@
-//! Lights: the closed set of point and area lights, plus light selection.
+//! Lights: the closed set of point and area lights and the environment map, plus light
+//! selection.
 //!
 //! Area lights are emissive shapes (quads, spheres, meshes) sampled uniformly by area. Each
 //! light carries a sample count used by the Whitted integrator, which stratifies its samples.
+//! An emitting environment map is a light at infinity ([`EnvLight`]), sampled by its pixels.
 pub mod area;
 #[cfg(test)]
 mod area_chi2;
 pub mod distribution;
+pub mod distribution2d;
+pub mod environment;
+pub mod envmap;
 pub mod point;
 
 pub use area::{AreaLight, EmitterShape};
 pub use distribution::Distribution1D;
+pub use distribution2d::Distribution2D;
+pub use environment::{EnvLight, Environment};
+pub use envmap::EnvMap;
 pub use point::PointLight;
 
 use crate::math::Rgb;
@@ -19,17 +27,21 @@ use glam::{Vec2, Vec3};
 pub enum Light {
     Point(PointLight),
     Area(AreaLight),
+    /// An emitting environment map.
+    Environment(EnvLight),
 }
 
 /// A sampled light point as seen from a reference point.
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
-    /// The point on the light (its position for point lights).
+    /// The point on the light (its position for point lights; for a light at infinity, whose
+    /// `dist` is infinite, the direction `wi`).
     pub p: Vec3,
     /// The light's unit surface normal at `p` (zero for point lights).
     pub n: Vec3,
     /// Unit direction from the reference point to `p`.
     pub wi: Vec3,
+    /// Distance to `p`; infinite for the environment, whose shadow ray has no end.
     pub dist: f32,
     /// Incident radiance (area) or intensity / dist² (point).
     pub li: Rgb,
@@ -46,6 +58,7 @@ impl Light {
         match self {
             Light::Point(l) => l.sample(p_ref),
             Light::Area(l) => l.sample(p_ref, u),
+            Light::Environment(l) => l.sample(u),
         }
     }
 
@@ -54,6 +67,7 @@ impl Light {
         match self {
             Light::Point(l) => 4.0 * std::f32::consts::PI * l.intensity.element_sum() / 3.0,
             Light::Area(l) => l.power(),
+            Light::Environment(l) => l.power,
         }
     }
 
@@ -62,6 +76,7 @@ impl Light {
         match self {
             Light::Point(_) => 1,
             Light::Area(l) => l.samples,
+            Light::Environment(l) => l.samples,
         }
     }
 }

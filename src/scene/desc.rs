@@ -16,7 +16,7 @@ pub struct SceneDesc {
     /// Default render settings; command-line flags override them.
     #[serde(default)]
     pub render: RenderDesc,
-    /// An optional constant environment radiance seen by rays that leave the scene.
+    /// An optional environment seen by rays that leave the scene: a constant radiance or a map.
     pub environment: Option<Spanned<EnvironmentDesc>>,
     /// Named materials, referred to by objects.
     #[serde(default)]
@@ -97,11 +97,18 @@ impl IntegratorKind {
     }
 }
 
-/// `[environment]`.
+/// `[environment]`: exactly one of a constant `radiance` or an equirectangular map `file`
+/// (see `light::envmap`), the map with an optional `rotation` (degrees about world +y),
+/// `scale` (a radiance multiplier, default 1) and Whitted `samples` (default 1).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentDesc {
-    pub radiance: [f32; 3],
+    pub radiance: Option<[f32; 3]>,
+    /// An `.exr` or `.hdr` file, relative to the scene file.
+    pub file: Option<String>,
+    pub rotation: Option<f64>,
+    pub scale: Option<f32>,
+    pub samples: Option<u32>,
 }
 
 /// The material types.

@@ -1,9 +1,8 @@
 //! The render-time scene: what the integrators see. It holds only what the description uses.
 use super::shading_normal::{self, NormalMod};
 use crate::geometry::{Accel, PrimRef, Ray, Shape};
-use crate::light::{Distribution1D, Light};
+use crate::light::{Distribution1D, Environment, Light};
 use crate::material::Material;
-use crate::math::Rgb;
 use crate::texture::Texture;
 use glam::{Vec2, Vec3, Vec3A};
 
@@ -43,7 +42,8 @@ pub struct SceneInfo {
     pub left_out: Vec<String>,
     pub point_lights: usize,
     pub area_lights: usize,
-    pub environment: bool,
+    /// The environment, if any: `constant [r, g, b]` or `map FILE (W×H, rotation, scale)`.
+    pub environment: Option<String>,
     pub bvh_build_seconds: f64,
     pub assets: Vec<String>,
 }
@@ -63,7 +63,8 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Chooses a light in proportion to its power (path integrator).
     pub light_pick: Option<Distribution1D>,
-    pub environment: Option<Rgb>,
+    /// What rays that leave the scene see (an emitting map is also in `lights`).
+    pub environment: Option<Environment>,
     pub info: SceneInfo,
 }
 

@@ -78,7 +78,13 @@ impl ClosedForm<'_> {
         let mut terms = 1;
         match case {
             AnalyticCase::Furnace => {
-                need(scene.environment.is_some(), "an [environment]")?;
+                need(
+                    scene
+                        .environment
+                        .as_ref()
+                        .is_some_and(|e| e.constant().is_some()),
+                    "a constant [environment]",
+                )?;
                 need(scene.lights.is_empty(), "no lights besides the environment")?;
                 need(
                     !whitted,
@@ -119,7 +125,11 @@ impl ClosedForm<'_> {
     /// The radiance towards `-d` at `hit` (or of the sky along `d`).
     fn radiance(&self, hit: Option<&SurfaceHit>, d: Vec3) -> Result<DVec3, String> {
         let Some(hit) = hit else {
-            return Ok(self.scene.environment.map_or(DVec3::ZERO, dv));
+            return Ok(self
+                .scene
+                .environment
+                .as_ref()
+                .map_or(DVec3::ZERO, |e| dv(e.radiance(d))));
         };
         let object = &self.scene.objects[hit.object as usize];
         if let Some(li) = object.light
@@ -140,7 +150,10 @@ impl ClosedForm<'_> {
             (n.dot(l) / r2.sqrt()).max(0.0) / r2
         };
         Ok(match self.case {
-            AnalyticCase::Furnace => rho * dv(self.scene.environment.unwrap_or(Rgb::ZERO)),
+            AnalyticCase::Furnace => {
+                let env = self.scene.environment.as_ref().and_then(|e| e.constant());
+                rho * dv(env.unwrap_or(Rgb::ZERO))
+            }
             AnalyticCase::PointOverPlane => {
                 let mut e = DVec3::ZERO;
                 for l in &self.scene.lights {

@@ -1,8 +1,7 @@
-//! Lights and the environment: the triangles of an emissive mesh, the point lights (after
-//! the area lights, in listed order) and the constant environment radiance.
+//! Lights: the triangles of an emissive mesh and the point lights (after the area lights, in
+//! listed order). The environment is built in `environment.rs`.
 use super::{Builder, rgb, to_render_space};
 use crate::light::{Distribution1D, EmitterShape, Light, PointLight};
-use crate::math::Rgb;
 use crate::mesh::MeshData;
 use crate::scene::desc::{ObjectDesc, read_point};
 use crate::scene::error::SceneError;
@@ -80,18 +79,5 @@ impl Builder<'_> {
             info.point_lights += 1;
         }
         Ok(())
-    }
-
-    /// The constant radiance of rays that leave the scene, if it has one.
-    pub(super) fn environment(&self, info: &mut SceneInfo) -> Result<Option<Rgb>, SceneError> {
-        let Some(e) = &self.parsed.desc.environment else {
-            return Ok(None);
-        };
-        let r = rgb(e.get_ref().radiance);
-        if !r.is_finite() || r.min_element() < 0.0 {
-            return Err(self.err(e, "environment radiance must be finite and non-negative"));
-        }
-        info.environment = true;
-        Ok(Some(r))
     }
 }

@@ -4,7 +4,8 @@
 //! The build runs in stages, in order, each in its own file: [`meshes`] (which objects use
 //! which file, each loaded once), [`palette`] (the materials and textures objects use),
 //! [`objects`] (one function per shape kind), [`merged`] (single-use meshes baked into one
-//! BVH), [`lights`] (point lights and the environment) and [`accel`] (the top-level BVH).
+//! BVH), [`lights`] (point lights), [`accel`] (the top-level BVH) and [`environment`] (a
+//! constant or a map, which as a light needs the scene's bounds).
 use super::desc::{CameraDesc, CameraFile, RenderDesc, SceneDesc, read_point};
 use super::error::SceneError;
 use super::parse::{Parsed, parse_camera, parse_scene, parse_str};
@@ -18,6 +19,7 @@ use textures::TextureBuilder;
 use toml::Spanned;
 
 mod accel;
+mod environment;
 mod keys;
 mod lights;
 mod materials;
@@ -272,8 +274,8 @@ impl<'a> Builder<'a> {
         top.add_merged(&mut info)
             .map_err(|e| self.file_err(format!("the scene's single-use meshes: {e}")))?;
         self.point_lights(&mut top.lights, &mut info)?;
-        let environment = self.environment(&mut info)?;
         let accel = self.accel(top.prims, top.planes, &mut info)?;
+        let environment = self.environment(&accel, &mut top.lights, &mut info)?;
         self.summarise(&mut info);
         let light_pick = Distribution1D::new(top.lights.iter().map(|l| l.power()));
         Ok(Scene {
