@@ -11,6 +11,9 @@ pub mod isa;
 pub mod settings;
 pub mod tile;
 
+#[cfg(test)]
+mod environment_tests;
+
 pub use film::{Film, Rect};
 pub use isa::Isa;
 pub use settings::Settings;
