@@ -85,18 +85,19 @@ impl EnvMap {
             *t = t.map(|c| c * scale);
         }
         let (w, h) = (image.width as usize, image.height as usize);
-        let row_solid_angle = |y: usize| {
-            let t0 = std::f64::consts::PI * y as f64 / h as f64;
-            let t1 = std::f64::consts::PI * (y + 1) as f64 / h as f64;
-            2.0 * std::f64::consts::PI / w as f64 * (t0.cos() - t1.cos())
-        };
+        // The solid angle of a pixel of each row.
+        let omega: Vec<f64> = (0..h)
+            .map(|y| {
+                let t0 = std::f64::consts::PI * y as f64 / h as f64;
+                let t1 = std::f64::consts::PI * (y + 1) as f64 / h as f64;
+                2.0 * std::f64::consts::PI / w as f64 * (t0.cos() - t1.cos())
+            })
+            .collect();
         let texels = &image.pixels;
-        let dist = Distribution2D::new(w, h, |x, y| {
-            luminance(texels[y * w + x]) * row_solid_angle(y) as f32
-        })?;
+        let dist =
+            Distribution2D::new(w, h, |x, y| luminance(texels[y * w + x]) * omega[y] as f32)?;
         let mut sum = [0.0f64; 3];
-        for y in 0..h {
-            let omega = row_solid_angle(y);
+        for (y, &omega) in omega.iter().enumerate() {
             for t in &texels[y * w..(y + 1) * w] {
                 for c in 0..3 {
                     sum[c] += t[c] as f64 * omega;

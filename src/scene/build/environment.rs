@@ -1,7 +1,7 @@
 //! The environment: a constant radiance, or an equirectangular map read from a file (relative
-//! to the scene file, inside the root when one confines reads, recorded as an asset). An
-//! emitting map also becomes the last light of the list, so it is built after the top-level
-//! BVH, whose bounds give the light's power.
+//! to the scene file, inside the root when one confines reads, recorded as an asset). It is
+//! read with the lights; an emitting map becomes the last light of the list once the
+//! top-level BVH is built, whose bounds give the light's power.
 use super::{Builder, rgb};
 use crate::geometry::Accel;
 use crate::light::envmap::load::load;
@@ -11,12 +11,10 @@ use crate::scene::render_scene::SceneInfo;
 use std::sync::Arc;
 
 impl Builder<'_> {
-    /// The environment of rays that leave the scene, if it has one; an emitting map is
-    /// appended to `lights`.
+    /// The environment of rays that leave the scene, if it has one (a map not yet a light:
+    /// see [`Builder::environment_light`]).
     pub(super) fn environment(
         &mut self,
-        accel: &Accel,
-        lights: &mut Vec<Light>,
         info: &mut SceneInfo,
     ) -> Result<Option<Environment>, SceneError> {
         let Some(e) = &self.parsed.desc.environment else {
@@ -85,30 +83,49 @@ impl Builder<'_> {
             .map_err(|m| self.err(e, format!("environment `file` {}: {m}", path.display())))?;
         let map = Arc::new(map);
         self.assets.push(path.clone());
-        let light = if map.emits() {
-            let bounds = accel.bounds();
-            let radius = 0.5 * (bounds.max - bounds.min).length();
-            // A scene of planes only has no finite bounds: render space's unit length, the
-            // camera's distance to its `look_at`, stands in.
-            let radius = if radius.is_finite() && radius > 0.0 {
-                radius
-            } else {
-                1.0
-            };
-            lights.push(Light::Environment(EnvLight::new(
-                map.clone(),
-                samples,
-                radius,
-            )));
-            Some((lights.len() - 1) as u32)
-        } else {
-            None
-        };
         info.environment = Some(format!(
             "map {} ({width}×{height}, rotation {rotation}°, scale {scale})",
             path.display()
         ));
-        Ok(Some(Environment::Map { map, light }))
+        Ok(Some(Environment::Map { map, light: None }))
+    }
+
+    /// Appends an emitting map of `environment` to `lights` as a light, its power from the
+    /// bounds of `accel`, and records its index in the environment.
+    pub(super) fn environment_light(
+        &self,
+        environment: &mut Option<Environment>,
+        accel: &Accel,
+        lights: &mut Vec<Light>,
+    ) {
+        let Some(Environment::Map { map, light }) = environment else {
+            return;
+        };
+        if !map.emits() {
+            return;
+        }
+        let samples = self
+            .parsed
+            .desc
+            .environment
+            .as_ref()
+            .and_then(|e| e.get_ref().samples)
+            .unwrap_or(1);
+        let bounds = accel.bounds();
+        let radius = 0.5 * (bounds.max - bounds.min).length();
+        // A scene of planes only has no finite bounds: render space's unit length, the
+        // camera's distance to its `look_at`, stands in.
+        let radius = if radius.is_finite() && radius > 0.0 {
+            radius
+        } else {
+            1.0
+        };
+        lights.push(Light::Environment(EnvLight::new(
+            map.clone(),
+            samples,
+            radius,
+        )));
+        *light = Some((lights.len() - 1) as u32);
     }
 }
 

@@ -4,8 +4,8 @@
 //! The build runs in stages, in order, each in its own file: [`meshes`] (which objects use
 //! which file, each loaded once), [`palette`] (the materials and textures objects use),
 //! [`objects`] (one function per shape kind), [`merged`] (single-use meshes baked into one
-//! BVH), [`lights`] (point lights), [`accel`] (the top-level BVH) and [`environment`] (a
-//! constant or a map, which as a light needs the scene's bounds).
+//! BVH), [`lights`] (point lights), [`environment`] (a constant or a map) and [`accel`] (the
+//! top-level BVH), after which an emitting map joins the lights (its power needs the bounds).
 use super::desc::{CameraDesc, CameraFile, RenderDesc, SceneDesc, read_point};
 use super::error::SceneError;
 use super::parse::{Parsed, parse_camera, parse_scene, parse_str};
@@ -274,8 +274,9 @@ impl<'a> Builder<'a> {
         top.add_merged(&mut info)
             .map_err(|e| self.file_err(format!("the scene's single-use meshes: {e}")))?;
         self.point_lights(&mut top.lights, &mut info)?;
+        let mut environment = self.environment(&mut info)?;
         let accel = self.accel(top.prims, top.planes, &mut info)?;
-        let environment = self.environment(&accel, &mut top.lights, &mut info)?;
+        self.environment_light(&mut environment, &accel, &mut top.lights);
         self.summarise(&mut info);
         let light_pick = Distribution1D::new(top.lights.iter().map(|l| l.power()));
         Ok(Scene {
