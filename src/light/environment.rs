@@ -88,8 +88,8 @@ impl EnvLight {
         }
     }
 
-    /// A sample towards the environment from `p_ref`: its distance is infinite, so the
-    /// shadow ray has no end ([`LightSample::dist`]).
+    /// A sample towards the environment, the same from every point: its distance is
+    /// infinite, so the shadow ray has no end ([`LightSample::dist`]).
     #[inline]
     pub fn sample(&self, u: Vec2) -> Option<LightSample> {
         let s = self.map.sample(u)?;
