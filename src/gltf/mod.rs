@@ -140,16 +140,29 @@ pub fn load_bytes(path: &Path, bytes: &[u8], root: Option<&Root>) -> Result<Gltf
     let g = graph::walk(path, doc)?;
     let materials = read_materials(path, doc, &mut warnings)?;
     let mut meshes: Vec<Option<Vec<Group>>> = (0..doc.meshes().len()).map(|_| None).collect();
-    let mut skipped = 0usize;
+    let (mut skipped, mut colours) = (0usize, 0usize);
     for &(m, _) in &g.meshes {
         if meshes[m].is_none() {
             let mesh = doc.meshes().nth(m).expect("validated index");
-            meshes[m] = Some(read_mesh(&src, path, &mesh, &materials, &mut skipped)?);
+            meshes[m] = Some(read_mesh(
+                &src,
+                path,
+                &mesh,
+                &materials,
+                &mut skipped,
+                &mut colours,
+            )?);
         }
     }
     if skipped > 0 {
         warnings.push(format!(
             "{}: skipped {skipped} primitives of points or lines (they have no area)",
+            path.display()
+        ));
+    }
+    if colours > 0 {
+        warnings.push(format!(
+            "{}: {colours} primitives have vertex colours (COLOR_0), which distray does not read yet: their base colour is the material's",
             path.display()
         ));
     }
@@ -231,6 +244,7 @@ fn read_mesh(
     mesh: &::gltf::Mesh,
     materials: &[GltfMaterial],
     skipped: &mut usize,
+    colours: &mut usize,
 ) -> Result<Vec<Group>, GltfError> {
     let default = materials.len() - 1;
     // Key: (emissive primitive index or MAX, has normals, has uvs).
@@ -242,6 +256,9 @@ fn read_mesh(
             continue;
         }
         let piece = primitive::read_piece(src, path, &prim, &at)?;
+        if prim.get(&::gltf::mesh::Semantic::Colors(0)).is_some() {
+            *colours += 1;
+        }
         let mat = prim.material().index().unwrap_or(default);
         let m = &materials[mat];
         let emissive = m.emits();

@@ -16,6 +16,7 @@ mod faults;
 #[cfg(feature = "fuzzing")]
 mod fuzz_corpus;
 mod geometry;
+mod gltf;
 mod hostile_peer;
 mod image_io;
 mod integrators;

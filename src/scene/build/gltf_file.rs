@@ -16,6 +16,11 @@ use std::path::Path;
 /// The vertical field of view of the camera that frames a file without one, in degrees.
 pub const FRAMING_FOV: f64 = 40.0;
 
+/// Where the framing camera looks from, seen from the bounding box's centre: in front (+z, where
+/// glTF's front is), a little to the right and above, so that a flat model lying in a plane of
+/// the axes is not seen edge-on.
+pub const FRAMING_DIRECTION: [f64; 3] = [0.5, 0.4, 1.0];
+
 /// The image height of a glTF camera with an aspect ratio (the width follows from it).
 pub const ASPECT_HEIGHT: u32 = 512;
 
@@ -155,16 +160,11 @@ fn own(
             let radius = ((hi - lo).length() * 0.5).max(1e-6);
             let distance = radius / (FRAMING_FOV.to_radians() * 0.5).sin() * 1.05;
             warnings.push(format!(
-                "{}: the file has no camera: a camera looking down -z frames its bounding box",
+                "{}: the file has no camera: a camera from the front, right and above (+z, +x, +y) frames its bounding box",
                 g.path.display()
             ));
-            (
-                centre + DVec3::Z * distance,
-                DVec3::NEG_Z,
-                DVec3::Y,
-                FRAMING_FOV,
-                None,
-            )
+            let from = DVec3::from(FRAMING_DIRECTION).normalize();
+            (centre + from * distance, -from, DVec3::Y, FRAMING_FOV, None)
         }
     };
     // The look-at point at the scene's distance, so that render space is scaled to it.
