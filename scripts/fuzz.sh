@@ -52,7 +52,7 @@ nice -n 10 cargo fuzz build "${FLAGS[@]}" || replay "cargo fuzz cannot build the
 
 max_len() {
   case $1 in
-    ply | obj) echo 65536 ;;
+    ply | obj | gltf) echo 65536 ;;
     scene_toml | camera_toml) echo 16384 ;;
     *) echo 8192 ;;
   esac

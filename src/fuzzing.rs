@@ -33,6 +33,7 @@ pub const TARGETS: &[(&str, Target)] = &[
     ("ply", ply),
     ("obj", obj),
     ("handshake", handshake),
+    ("gltf", gltf),
 ];
 
 /// Frame limit for the `frame` target: small, so oversized prefixes are exercised too.
@@ -127,6 +128,37 @@ pub fn ply(data: &[u8]) {
 /// loader's guarantees and builds its BVH.
 pub fn obj(data: &[u8]) {
     mesh_target("fuzz.obj", data);
+}
+
+/// Reads a glTF file (`.gltf` JSON or `.glb`) from memory (files it names are missing), checks
+/// each mesh group as the mesh targets do and builds its BVH.
+pub fn gltf(data: &[u8]) {
+    let path = Path::new(FAKE_DIR).join("fuzz.glb");
+    let Ok(scene) = crate::gltf::load_bytes(&path, data, None) else {
+        return;
+    };
+    for (m, placed) in &scene.placements {
+        assert!(*m < scene.meshes.len() && placed.world.is_finite());
+    }
+    for group in scene.meshes.into_iter().flatten().flatten() {
+        let parts = group
+            .data
+            .parts
+            .as_deref()
+            .expect("glTF groups name their materials");
+        assert_eq!(parts.of_triangle.len(), group.data.triangles.len());
+        assert!(
+            parts
+                .of_triangle
+                .iter()
+                .all(|&p| (p as usize) < group.materials.len())
+        );
+        assert!(group.materials.iter().all(|&m| m < scene.materials.len()));
+        check_mesh(&group.data);
+        if BUILD_BVH {
+            let _ = Mesh::new(group.data);
+        }
+    }
 }
 
 fn mesh_target(name: &str, data: &[u8]) {

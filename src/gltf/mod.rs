@@ -434,3 +434,31 @@ fn bounds(meshes: &[Option<Vec<Group>>], placed: &[(usize, Placed)]) -> Option<(
     }
     (lo.x <= hi.x).then_some((lo, hi))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sparse_strip_under_a_rotated_parent_reads_as_the_spec_says() {
+        let path = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fuzz/corpus/gltf/sparse_strip.gltf"
+        ));
+        let g = load(path, None).unwrap();
+        let groups = g.meshes[0].as_ref().unwrap();
+        assert_eq!(groups.len(), 1);
+        let data = &groups[0].data;
+        // Sparse: vertex 1 is replaced by (2, 0, 0).
+        assert_eq!(data.positions[1], glam::Vec3::new(2.0, 0.0, 0.0));
+        assert_eq!(data.positions[3], glam::Vec3::new(1.0, 1.0, 0.0));
+        // A strip of four indices: two triangles, the second with its order flipped.
+        assert_eq!(data.triangles, [[0, 1, 2], [1, 3, 2]]);
+        // The child is scaled by 2 under a parent rotated 90° about z: x becomes 2y.
+        let (_, placed) = &g.placements[0];
+        let p = placed.world.transform_point3(glam::DVec3::X);
+        assert!((p - glam::DVec3::new(0.0, 2.0, 0.0)).length() < 1e-6, "{p}");
+        assert!(g.cameras.is_empty() && g.lights.is_empty());
+        assert_eq!(g.materials.last().unwrap().name, "gltf-default");
+    }
+}
