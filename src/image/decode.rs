@@ -24,6 +24,9 @@ pub enum ColorSpace {
     /// Data images (normal and height maps): samples are linear and only normalised to
     /// `[0, 1]` (divided by 255, or 65535 for 16-bit images).
     Linear,
+    /// Coverage: the alpha channel, normalised as [`ColorSpace::Linear`] and copied to the
+    /// three channels (1 for an image without alpha). For alpha-masked and blended surfaces.
+    Alpha,
 }
 
 impl fmt::Display for ColorSpace {
@@ -31,6 +34,7 @@ impl fmt::Display for ColorSpace {
         f.write_str(match self {
             ColorSpace::Srgb => "sRGB",
             ColorSpace::Linear => "linear",
+            ColorSpace::Alpha => "alpha",
         })
     }
 }
@@ -166,22 +170,29 @@ fn to_linear_rgb(
     match usize::from(color.bytes_per_pixel()) / channels {
         1 => {
             let table = table(255, space);
-            expand(&raw, channels, 1, |b| table[usize::from(b[0])], &mut pixels);
+            expand(
+                &raw,
+                channels,
+                1,
+                |b| table[usize::from(b[0])],
+                space,
+                &mut pixels,
+            );
         }
         2 => {
             let table = table(65535, space);
             let value = |b: &[u8]| table[usize::from(u16::from_ne_bytes([b[0], b[1]]))];
-            expand(&raw, channels, 2, value, &mut pixels);
+            expand(&raw, channels, 2, value, space, &mut pixels);
         }
         _ => {
             let value = |b: &[u8]| {
                 let c = f32::from_ne_bytes([b[0], b[1], b[2], b[3]]);
                 match space {
                     ColorSpace::Srgb => srgb_decode_f64(f64::from(c.max(0.0))) as f32,
-                    ColorSpace::Linear => c,
+                    ColorSpace::Linear | ColorSpace::Alpha => c,
                 }
             };
-            expand(&raw, channels, 4, value, &mut pixels);
+            expand(&raw, channels, 4, value, space, &mut pixels);
         }
     }
     debug_assert_eq!(pixels.len(), n);
@@ -199,24 +210,29 @@ fn table(max: u16, space: ColorSpace) -> Vec<f32> {
             let c = f64::from(c) / f64::from(max);
             match space {
                 ColorSpace::Srgb => srgb_decode_f64(c) as f32,
-                ColorSpace::Linear => c as f32,
+                ColorSpace::Linear | ColorSpace::Alpha => c as f32,
             }
         })
         .collect()
 }
 
 /// Appends to `out` the linear RGB of interleaved samples of `size` bytes with `channels` per
-/// pixel (1 or 2: gray and alpha; 3 or 4: RGB and alpha), each sample mapped by `value`.
+/// pixel (1 or 2: gray and alpha; 3 or 4: RGB and alpha), each sample mapped by `value`; for
+/// [`ColorSpace::Alpha`], the alpha sample (1 without one) in all three channels.
 fn expand(
     raw: &[u8],
     channels: usize,
     size: usize,
     value: impl Fn(&[u8]) -> f32,
+    space: ColorSpace,
     out: &mut Vec<[f32; 3]>,
 ) {
+    let has_alpha = channels == 2 || channels == 4;
     out.extend(raw.chunks_exact(channels * size).map(|p| {
         let c = |i: usize| value(&p[i * size..(i + 1) * size]);
-        if channels < 3 {
+        if space == ColorSpace::Alpha {
+            [if has_alpha { c(channels - 1) } else { 1.0 }; 3]
+        } else if channels < 3 {
             [c(0); 3]
         } else {
             [c(0), c(1), c(2)]
@@ -264,6 +280,41 @@ mod tests {
         // Exactly rounded: the quotient 128/255 is taken in f64, not rounded to f32 first.
         let half = srgb_decode_f64(128.0 / 255.0) as f32;
         assert_eq!(img.pixels, vec![[1.0; 3], [half; 3]]);
+    }
+
+    #[test]
+    fn the_alpha_space_reads_the_alpha_channel_and_one_without_it() {
+        let mut bytes = Vec::new();
+        let buf = ::image::ImageBuffer::<::image::Rgba<u8>, _>::from_raw(
+            2,
+            1,
+            vec![255, 0, 0, 51, 0, 0, 0, 255],
+        )
+        .unwrap();
+        ::image::DynamicImage::ImageRgba8(buf)
+            .write_to(
+                &mut std::io::Cursor::new(&mut bytes),
+                ::image::ImageFormat::Png,
+            )
+            .unwrap();
+        let alpha = read_bytes(&bytes, ColorSpace::Alpha, 16).unwrap();
+        assert_eq!(alpha.pixels, vec![[0.2; 3], [1.0; 3]]);
+        let rgb = read_bytes(&bytes, ColorSpace::Linear, 16).unwrap();
+        assert_eq!(rgb.pixels, vec![[1.0, 0.0, 0.0], [0.0; 3]]);
+        // Without an alpha channel every texel is opaque.
+        let mut bytes = Vec::new();
+        ::image::DynamicImage::ImageRgb8(
+            ::image::ImageBuffer::from_raw(1, 1, vec![10u8, 20, 30]).unwrap(),
+        )
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            ::image::ImageFormat::Png,
+        )
+        .unwrap();
+        assert_eq!(
+            read_bytes(&bytes, ColorSpace::Alpha, 16).unwrap().pixels,
+            vec![[1.0; 3]]
+        );
     }
 
     #[test]

@@ -141,6 +141,15 @@ pub struct MaterialDesc {
     pub bump: Option<String>,
     /// Height per unit of UV (image and checker) or of world space (noise); default 1.
     pub bump_strength: Option<f32>,
+    /// Coverage (glTF's alpha): `"mask"` (a ray goes through where coverage is under
+    /// `alpha_cutoff`) or `"blend"` (through with probability 1 − coverage). Any type.
+    pub alpha_mode: Option<String>,
+    /// Coverage factor in [0, 1] (default 1), times `alpha_map`'s alpha channel if given.
+    pub alpha: Option<f32>,
+    /// The name of an image texture whose alpha channel is the coverage.
+    pub alpha_map: Option<String>,
+    /// `"mask"`'s cutoff (default 0.5).
+    pub alpha_cutoff: Option<f32>,
 }
 
 /// A material colour: an RGB constant, or the name of a texture.

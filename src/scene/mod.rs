@@ -3,6 +3,7 @@
 //!    every error and loads no heavy data;
 //! 2. [`build`]: the render-time [`Scene`], with loaded meshes, acceleration structures and
 //!    lights, containing only what the description uses.
+pub mod alpha;
 pub mod build;
 pub mod camera;
 pub mod desc;

@@ -1,8 +1,10 @@
 //! The render-time scene: what the integrators see. It holds only what the description uses.
+use super::alpha::{AlphaCut, MAX_PASSES};
 use super::shading_normal::{self, NormalMod};
 use crate::geometry::{Accel, PrimRef, Ray, Shape};
 use crate::light::{Distribution1D, Environment, Light};
 use crate::material::Material;
+use crate::math::offset::spawn_origin;
 use crate::texture::Texture;
 use glam::{Vec2, Vec3, Vec3A};
 
@@ -59,6 +61,10 @@ pub struct Scene {
     pub material_textures: Vec<Option<u32>>,
     /// Per material: what bends its shading normal.
     pub material_normals: Vec<NormalMod>,
+    /// Per material: its coverage, for alpha-cut surfaces (glTF MASK and BLEND).
+    pub material_alpha: Vec<Option<AlphaCut>>,
+    /// Whether any material has coverage: only then do rays test it.
+    pub has_alpha: bool,
     pub textures: Vec<Texture>,
     pub lights: Vec<Light>,
     /// Chooses a light in proportion to its power (path integrator).
@@ -85,6 +91,33 @@ impl Scene {
     /// The closest hit along the ray.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
+        if !self.has_alpha {
+            return self.intersect_surface(ray);
+        }
+        self.intersect_through(ray)
+    }
+
+    /// [`Scene::intersect`] past alpha-cut surfaces (see [`crate::scene::alpha`]): each one the
+    /// ray goes through restarts it just beyond, with what is left of its extent.
+    fn intersect_through(&self, ray: &Ray) -> Option<SurfaceHit> {
+        let mut ray = *ray;
+        for _ in 0..MAX_PASSES {
+            let hit = self.intersect_surface(&ray)?;
+            let m = self.objects[hit.object as usize].material as usize;
+            match &self.material_alpha[m] {
+                Some(cut) if cut.passes(&self.textures, hit.uv, hit.p, &ray, hit.t) => {
+                    let o = spawn_origin(hit.p, hit.ng, ray.d.into());
+                    ray = Ray::new(o, ray.d, ray.tmax - hit.t);
+                }
+                _ => return Some(hit),
+            }
+        }
+        self.intersect_surface(&ray)
+    }
+
+    /// The closest surface along `ray`, cut-out or not.
+    #[inline]
+    fn intersect_surface(&self, ray: &Ray) -> Option<SurfaceHit> {
         let h = self.accel.intersect(ray)?;
         let object = self.accel.object_of(&h.prim);
         // Every arm yields a unit geometric normal.
@@ -183,6 +216,11 @@ impl Scene {
     /// True when the ray is blocked before `ray.tmax`.
     #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
+        if self.has_alpha {
+            // A cut-out surface must be looked at before it blocks: closest hits, passed
+            // through as camera rays pass (only scenes with alpha pay for it).
+            return self.intersect_through(ray).is_some();
+        }
         self.accel.occluded(ray)
     }
 

@@ -4,6 +4,7 @@
 
 mod common;
 
+mod alpha;
 mod analytic_scenes;
 mod checkpoint;
 mod cli;

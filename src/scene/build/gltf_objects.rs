@@ -9,7 +9,7 @@
 //! [`Virtual`] files, named `FILE#/meshes/3/primitives/0` and `FILE#/images/2`: the later stages
 //! read them from memory instead of from disk. Images in files beside the glTF are ordinary
 //! texture files.
-use crate::gltf::{GltfMaterial, GltfScene, ImageSource, LightKind, TexRef};
+use crate::gltf::{Alpha, GltfMaterial, GltfScene, ImageSource, LightKind, TexRef};
 use crate::mesh::MeshData;
 use crate::os::Root;
 use crate::scene::desc::{
@@ -209,6 +209,26 @@ impl Ctx<'_> {
         };
         t.insert("albedo".into(), albedo);
         t.insert("two_sided".into(), m.double_sided.into());
+        match m.alpha {
+            Alpha::Opaque => {}
+            Alpha::Mask(_) | Alpha::Blend => {
+                let mode = if matches!(m.alpha, Alpha::Blend) {
+                    "blend"
+                } else {
+                    "mask"
+                };
+                t.insert("alpha_mode".into(), mode.into());
+                t.insert("alpha".into(), toml::Value::Float(m.base_color[3] as f64));
+                if let Alpha::Mask(c) = m.alpha {
+                    t.insert("alpha_cutoff".into(), toml::Value::Float(c as f64));
+                }
+                if let Some(tex) = &m.base_color_texture {
+                    // The base colour texture's alpha channel, untinted.
+                    let name = self.texture(tex, &[1.0; 3], desc)?;
+                    t.insert("alpha_map".into(), name.into());
+                }
+            }
+        }
         if let Some((tex, _scale)) = &m.normal_texture {
             let name = self.texture(tex, &[1.0; 3], desc)?;
             t.insert("normal_map".into(), name.into());

@@ -20,6 +20,7 @@ use textures::TextureBuilder;
 use toml::Spanned;
 
 mod accel;
+mod alpha;
 mod environment;
 mod gltf_file;
 mod gltf_objects;
@@ -329,6 +330,8 @@ impl<'a> Builder<'a> {
             two_sided_materials: palette.two_sided,
             material_textures: palette.textures_of,
             material_normals: palette.normals,
+            has_alpha: palette.alpha.iter().any(Option::is_some),
+            material_alpha: palette.alpha,
             textures: palette.textures,
             lights: top.lights,
             light_pick,

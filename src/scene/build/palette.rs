@@ -3,11 +3,13 @@
 //! name with `usemtl`. A scene material with the same name as an `.mtl` material overrides
 //! it; an object's own `material` overrides them all (and then the library is never read).
 use super::Builder;
+use super::alpha::build_alpha;
 use super::materials::{NormalDesc, build_material};
 use crate::material::{Diffuse, Material};
 use crate::math::Rgb;
 use crate::mesh::mtl::MtlMaterial;
 use crate::mesh::{MeshData, load_materials};
+use crate::scene::alpha::AlphaCut;
 use crate::scene::desc::{ObjectDesc, ShapeKind};
 use crate::scene::error::SceneError;
 use crate::scene::render_scene::SceneInfo;
@@ -25,6 +27,8 @@ pub(super) struct Palette {
     pub two_sided: Vec<bool>,
     pub textures_of: Vec<Option<u32>>,
     pub normals: Vec<NormalMod>,
+    /// Per material: its coverage (alpha-cut surfaces).
+    pub alpha: Vec<Option<AlphaCut>>,
     pub textures: Vec<Texture>,
     scene_ids: BTreeMap<String, u32>,
     library_ids: BTreeMap<(PathBuf, String), u32>,
@@ -37,6 +41,7 @@ impl Palette {
         self.two_sided.push(two_sided);
         self.textures_of.push(texture);
         self.normals.push(n);
+        self.alpha.push(None);
         self.materials.len() as u32 - 1
     }
 }
@@ -170,8 +175,41 @@ impl Builder<'_> {
         if normals != NormalMod::None {
             info.normal_maps += 1;
         }
+        let alpha = match build_alpha(self.parsed, name, m)? {
+            None => None,
+            Some(spec) => {
+                let texture = match &spec.map {
+                    None => None,
+                    Some(t) => {
+                        let i = self.texture(
+                            t,
+                            ColorSpace::Alpha,
+                            m,
+                            &mut pal.texture_ids,
+                            &mut pal.textures,
+                            info,
+                        )?;
+                        if !matches!(pal.textures[i as usize], Texture::Image { .. }) {
+                            return Err(self.err(
+                                m,
+                                format!(
+                                    "material `{name}`: `alpha_map` must name an image texture"
+                                ),
+                            ));
+                        }
+                        Some(i)
+                    }
+                };
+                Some(AlphaCut {
+                    texture,
+                    factor: spec.factor,
+                    mode: spec.mode,
+                })
+            }
+        };
         info.materials.push(name.to_string());
         let id = pal.push(built.bsdf, built.two_sided, texture, normals);
+        pal.alpha[id as usize] = alpha;
         pal.scene_ids.insert(name.to_string(), id);
         Ok(id)
     }
