@@ -10,7 +10,6 @@ use crate::scene::desc::CameraFile;
 use crate::scene::error::SceneError;
 use crate::scene::parse::{Parsed, parse_camera, parse_str};
 use glam::DVec3;
-use serde::Deserialize;
 use std::path::Path;
 
 /// The vertical field of view of the camera that frames a file without one, in degrees.
@@ -176,6 +175,7 @@ fn own(
     };
     let distance = if distance.is_normal() { distance } else { 1.0 };
     let look_at = position + forward * distance;
+    // Written as a camera file and parsed as one, so that it is checked as any camera is.
     let mut t = toml::Table::new();
     let arr = |v: DVec3| toml::Value::Array(v.to_array().map(toml::Value::Float).to_vec());
     t.insert("position".into(), arr(position));
@@ -183,16 +183,10 @@ fn own(
     t.insert("up".into(), arr(up));
     t.insert("fov".into(), toml::Value::Float(fov));
     t.insert("fov_axis".into(), "y".into());
-    let desc = CameraFile::deserialize(toml::Value::Table(t))
-        .map_err(|e| format!("the glTF camera: {e}"))?;
-    Ok((
-        Parsed {
-            desc,
-            path: g.path.clone(),
-            text: String::new(),
-        },
-        aspect,
-    ))
+    let text = toml::to_string(&t).map_err(|e| format!("the glTF camera: {e}"))?;
+    let parsed: Parsed<CameraFile> =
+        parse_str(&g.path, text).map_err(|e| format!("the glTF camera: {e}"))?;
+    Ok((parsed, aspect))
 }
 
 /// `a, b, c`, or `none`.
