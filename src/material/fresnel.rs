@@ -29,6 +29,17 @@ pub fn schlick(f0: Rgb, cos_theta: f32) -> Rgb {
     f0 + (Rgb::ONE - f0) * m5
 }
 
+/// Schlick's approximation with a grazing reflectance `f90`:
+/// `F0 + (F90 − F0)(1 − cos θ)^5` (the glTF material's form, where the dielectric `F90` is
+/// the `specular` factor). `cos_theta` is clamped to `[0, 1]` as in [`schlick`].
+#[inline]
+pub fn schlick_f90(f0: Rgb, f90: f32, cos_theta: f32) -> Rgb {
+    let m = (1.0 - cos_theta).clamp(0.0, 1.0);
+    let m2 = m * m;
+    let m5 = m2 * m2 * m;
+    f0 + (Rgb::splat(f90) - f0) * m5
+}
+
 /// Exact unpolarised Fresnel reflectance `(R_s + R_p) / 2` of a smooth dielectric
 /// interface (pbrt-v4's `FrDielectric`).
 ///

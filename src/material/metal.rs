@@ -77,24 +77,11 @@ impl Metal {
         } else {
             (wo, wi)
         };
-        if !(wo.z > 0.0 && wi.z > 0.0) {
-            return None;
-        }
-        let h = wo + wi;
-        let len2 = h.length_squared();
-        if len2 <= 1e-12 {
-            // Opposite grazing directions: the half vector is undefined.
-            return None;
-        }
-        let wm = h / len2.sqrt();
-        let d = ggx.d(wm);
-        let f = fresnel::schlick(self.reflectance, wo.dot(wm));
-        let (co, ci) = (wo.z, wi.z);
-        let (ro, ri) = (ggx.smith_root(wo), ggx.smith_root(wi));
-        let shadow_den = ci * ro + co * ri;
-        let value = f * (d * ci / (2.0 * shadow_den));
-        let pdf = d / (2.0 * (co + ro));
-        let weight = f * (ci * (co + ro) / shadow_den);
+        let r = ggx.reflection(wo, wi)?;
+        let f = fresnel::schlick(self.reflectance, wo.dot(r.wm));
+        let value = f * r.value;
+        let pdf = r.pdf;
+        let weight = f * r.weight;
         (pdf > 0.0 && pdf.is_finite() && value.is_finite() && weight.is_finite()).then_some(Lobe {
             value,
             pdf,
@@ -131,11 +118,8 @@ impl Metal {
         };
         let flip = wo.z < 0.0;
         let wo_up = if flip { flip_z(wo) } else { wo };
-        let wm = ggx.sample_visible(wo_up, u)?;
-        let wi_up = (2.0 * wo_up.dot(wm) * wm - wo_up).try_normalize()?;
-        if wi_up.z <= 0.0 {
-            return None; // Reflected below the horizon: this sample carries no energy.
-        }
+        // None when reflected below the horizon: such a sample carries no energy.
+        let wi_up = ggx.sample_reflection(wo_up, u)?;
         let wi = if flip { flip_z(wi_up) } else { wi_up };
         let l = self.lobe(&ggx, wo, wi)?;
         Some(BsdfSample {

@@ -23,6 +23,20 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
+/// One reflection pair's microfacet terms without the Fresnel factor (see
+/// [`Ggx::reflection`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reflection {
+    /// The half vector, `normalize(wo + wi)`.
+    pub wm: Vec3,
+    /// `D G2 / (4 co ci) · ci`.
+    pub value: f32,
+    /// The density of [`Ggx::sample_reflection`] at `wi`.
+    pub pdf: f32,
+    /// `value / pdf = G2 / G1(wo)`.
+    pub weight: f32,
+}
+
 /// An isotropic GGX distribution with `alpha` in `[MIN_ALPHA, MAX_ALPHA]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ggx {
@@ -106,6 +120,47 @@ impl Ggx {
         }
         // G1(wo) / cos θo = 2 / (cos θo + smith_root(wo)), finite even at grazing.
         2.0 * cos_om * self.d(wm) / (wo.z + self.smith_root(wo))
+    }
+
+    /// The reflection lobe without its Fresnel factor, for `wo` and `wi` strictly above
+    /// the surface (`None` otherwise, or for opposite grazing directions whose half vector
+    /// is undefined): the half vector `wm`, `value = D G2 / (4 co ci) · ci`, the density
+    /// `pdf = D_wo(wm) / (4 wo·wm)` of [`Ggx::sample_reflection`], and `weight =
+    /// value / pdf`, all in closed forms with positive denominators. With `R =
+    /// smith_root`: `value = D ci / (2 (ci Ro + co Ri))`, `pdf = D / (2 (co + Ro))`,
+    /// `weight = ci (co + Ro) / (ci Ro + co Ri) = G2 / G1(wo)`. A BRDF multiplies
+    /// `value` and `weight` by its Fresnel term at `wo·wm`.
+    #[inline]
+    pub fn reflection(&self, wo: Vec3, wi: Vec3) -> Option<Reflection> {
+        if !(wo.z > 0.0 && wi.z > 0.0) {
+            return None;
+        }
+        let h = wo + wi;
+        let len2 = h.length_squared();
+        if len2 <= 1e-12 {
+            return None;
+        }
+        let wm = h / len2.sqrt();
+        let d = self.d(wm);
+        let (co, ci) = (wo.z, wi.z);
+        let (ro, ri) = (self.smith_root(wo), self.smith_root(wi));
+        let shadow_den = ci * ro + co * ri;
+        Some(Reflection {
+            wm,
+            value: d * ci / (2.0 * shadow_den),
+            pdf: d / (2.0 * (co + ro)),
+            weight: ci * (co + ro) / shadow_den,
+        })
+    }
+
+    /// Samples a reflected direction for `wo` (with `wo.z > 0`): a visible normal, then
+    /// the mirror direction about it. `None` when it ends below the horizon (such samples
+    /// carry no energy) or on the measure-zero edge of the domain.
+    #[inline]
+    pub fn sample_reflection(&self, wo: Vec3, u: Vec2) -> Option<Vec3> {
+        let wm = self.sample_visible(wo, u)?;
+        let wi = (2.0 * wo.dot(wm) * wm - wo).try_normalize()?;
+        (wi.z > 0.0).then_some(wi)
     }
 
     /// Draws a visible normal for `wo` (with `wo.z >= 0`) from `u ∈ [0,1)²`, distributed

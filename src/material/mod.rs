@@ -2,7 +2,8 @@
 //!
 //! Types, one per file: [`Diffuse`] (Lambertian), [`Mirror`] (ideal specular),
 //! [`Metal`] (GGX conductor, smooth when `roughness` is 0) and [`Dielectric`] (smooth
-//! glass with exact Fresnel); [`fresnel`] and [`microfacet`] hold the shared terms.
+//! glass with exact Fresnel) and [`Pbr`] (the glTF 2.0 metallic-roughness material);
+//! [`fresnel`] and [`microfacet`] hold the shared terms.
 //!
 //! ```toml
 //! [materials.white]
@@ -17,6 +18,12 @@
 //! [materials.glass]
 //! type = "dielectric"
 //! ior = 1.5
+//!
+//! [materials.plastic]
+//! type = "pbr"
+//! base_color = [0.8, 0.1, 0.1]
+//! metallic = 0.0
+//! roughness = 0.4
 //! ```
 //!
 //! # Conventions
@@ -38,11 +45,13 @@ pub mod fresnel;
 pub mod metal;
 pub mod microfacet;
 pub mod mirror;
+pub mod pbr;
 
 pub use dielectric::Dielectric;
 pub use diffuse::Diffuse;
 pub use metal::Metal;
 pub use mirror::Mirror;
+pub use pbr::Pbr;
 
 /// The closed set of materials; dispatch is one `match` here.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,6 +60,7 @@ pub enum Material {
     Mirror(Mirror),
     Metal(Metal),
     Dielectric(Dielectric),
+    Pbr(Pbr),
 }
 
 impl Material {
@@ -68,6 +78,20 @@ impl Material {
                 ior: d.ior,
                 tint: c,
             }),
+            Material::Pbr(p) => Material::Pbr(Pbr {
+                base_color: c,
+                ..*p
+            }),
+        }
+    }
+
+    /// The same material with its roughness and metallic factors multiplied by `roughness`
+    /// and `metallic` (a glTF metallic-roughness texture's G and B); only [`Pbr`] has them,
+    /// every other material is returned unchanged.
+    pub fn with_metallic_roughness(&self, roughness: f32, metallic: f32) -> Material {
+        match self {
+            Material::Pbr(p) => Material::Pbr(p.with_metallic_roughness(roughness, metallic)),
+            m => *m,
         }
     }
 }
@@ -179,12 +203,19 @@ impl From<Dielectric> for Material {
     }
 }
 
+impl From<Pbr> for Material {
+    fn from(m: Pbr) -> Self {
+        Material::Pbr(m)
+    }
+}
+
 impl Material {
     /// `f(wo, wi) · |cos θi|`; zero for delta lobes and impossible pairs.
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
         match self {
             Material::Diffuse(m) => m.eval(wo, wi),
             Material::Metal(m) => m.eval(wo, wi),
+            Material::Pbr(m) => m.eval(wo, wi),
             Material::Mirror(_) | Material::Dielectric(_) => Rgb::ZERO,
         }
     }
@@ -195,6 +226,7 @@ impl Material {
         match self {
             Material::Diffuse(m) => m.pdf(wo, wi),
             Material::Metal(m) => m.pdf(wo, wi),
+            Material::Pbr(m) => m.pdf(wo, wi),
             Material::Mirror(_) | Material::Dielectric(_) => 0.0,
         }
     }
@@ -208,28 +240,35 @@ impl Material {
             Material::Mirror(m) => m.sample(wo),
             Material::Metal(m) => m.sample(wo, u),
             Material::Dielectric(m) => m.sample(wo, uc),
+            Material::Pbr(m) => m.sample(wo, uc, u),
         }
     }
 
-    /// True when every lobe is a Dirac delta (mirror, dielectric, smooth metal).
+    /// True when every lobe is a Dirac delta (mirror, dielectric, smooth metal, a `pbr`
+    /// smooth metal or smooth fully transmissive dielectric). A `pbr` material can also mix
+    /// delta and non-delta lobes: it is then not delta, and flags its delta samples.
     pub fn is_delta(&self) -> bool {
         match self {
             Material::Diffuse(_) => false,
             Material::Mirror(_) | Material::Dielectric(_) => true,
             Material::Metal(m) => m.is_delta(),
+            Material::Pbr(m) => m.is_delta(),
         }
     }
 
     /// The deterministic specular branches for the Whitted integrator: one reflection
     /// for a mirror (weight `reflectance`) and a smooth metal (Schlick Fresnel);
     /// reflection (`F`) and refraction (`(1 − F) tint / η²`) for a dielectric, or only the
-    /// reflection (weight 1) under total internal reflection; none otherwise.
+    /// reflection (weight 1) under total internal reflection; for `pbr`, its delta lobes
+    /// (a smooth specular mirror, the transmission), even when it also has non-delta ones;
+    /// none otherwise.
     pub fn specular_branches(&self, wo: Vec3) -> Branches {
         match self {
             Material::Diffuse(_) => Branches::new(),
             Material::Mirror(m) => m.specular_branches(wo),
             Material::Metal(m) => m.specular_branches(wo),
             Material::Dielectric(m) => m.specular_branches(wo),
+            Material::Pbr(m) => m.specular_branches(wo),
         }
     }
 }
@@ -264,7 +303,46 @@ mod tests {
         ] {
             v.push(Dielectric::new(ior, c).into());
         }
+        for r in [0.0, 0.005, 0.01, 0.3, 1.0, f32::NAN] {
+            for m in [0.0, 0.5, 1.0] {
+                v.push(Pbr::new(c, m, r).into());
+                v.push(
+                    Pbr {
+                        transmission: 1.0,
+                        ..Pbr::new(Rgb::ONE, m, r)
+                    }
+                    .into(),
+                );
+            }
+            v.push(
+                Pbr {
+                    specular: 0.0,
+                    ..Pbr::new(c, 0.0, r)
+                }
+                .into(),
+            );
+            v.push(
+                Pbr {
+                    transmission: 0.5,
+                    ior: 2.4,
+                    specular_color: Rgb::new(2.0, 0.0, 1.0),
+                    ..Pbr::new(Rgb::ZERO, 0.2, r)
+                }
+                .into(),
+            );
+        }
         v
+    }
+
+    /// A material whose samples may leave through the surface, or that mixes delta and
+    /// non-delta lobes (a `pbr` with transmission or a smooth dielectric reflection).
+    fn transmits(m: &Material) -> bool {
+        matches!(m, Material::Dielectric(_))
+            || matches!(m, Material::Pbr(p) if p.transmission > 0.0)
+    }
+
+    fn mixes_delta(m: &Material) -> bool {
+        matches!(m, Material::Pbr(_))
     }
 
     /// Unit directions including every edge case the integrators can produce.
@@ -329,6 +407,7 @@ mod tests {
                     let p = m.pdf(wo, wi);
                     assert!(p.is_finite() && p >= 0.0, "pdf {m:?} {wo} {wi}: {p}");
                     if !same_side(wo, wi) && !matches!(m, Material::Dielectric(_)) {
+                        // (Pbr transmission is a delta lobe: not in eval or pdf.)
                         assert_eq!(m.eval(wo, wi), Rgb::ZERO, "{m:?} {wo} {wi}");
                         assert_eq!(p, 0.0);
                     }
@@ -346,9 +425,13 @@ mod tests {
                         );
                         assert_finite_rgb(s.weight, &what);
                         assert!(s.pdf.is_finite() && s.pdf > 0.0, "{what}");
-                        assert_eq!(s.delta, m.is_delta(), "{what}");
+                        if mixes_delta(&m) {
+                            assert!(s.delta || !m.is_delta(), "{what}");
+                        } else {
+                            assert_eq!(s.delta, m.is_delta(), "{what}");
+                        }
                         assert!(wo.z != 0.0, "{what}");
-                        if !matches!(m, Material::Dielectric(_)) {
+                        if !transmits(&m) {
                             assert!(same_side(wo, s.wi), "{what}");
                         }
                         if !s.delta {
@@ -358,7 +441,11 @@ mod tests {
                 }
                 let b = m.specular_branches(wo);
                 assert!(b.len() <= 2);
-                assert_eq!(b.is_empty(), !m.is_delta() || wo.z == 0.0, "{m:?} {wo}");
+                if mixes_delta(&m) {
+                    assert!(!m.is_delta() || wo.z == 0.0 || !b.is_empty(), "{m:?} {wo}");
+                } else {
+                    assert_eq!(b.is_empty(), !m.is_delta() || wo.z == 0.0, "{m:?} {wo}");
+                }
                 for &(wi, w) in &b {
                     assert!(wi.is_finite() && (wi.length() - 1.0).abs() < 1e-3);
                     assert_finite_rgb(w, &format!("branch {m:?} {wo}"));
