@@ -11,8 +11,10 @@
 //!   `F90_d = specular` (0.04 and 1 for the defaults, as the core specification);
 //! - `F0 = mix(F0_d, base_color, metallic)`, `F90 = mix(F90_d, 1, metallic)`;
 //! - specular: the GGX microfacet BRDF of [`Ggx`] (height-correlated Smith `G2`) times
-//!   `F(F0, F90, wo·wm)`, which is `mix(dielectric, metal, metallic)` of the two
-//!   specular lobes since Schlick is linear in `F0` and `F90`;
+//!   the Fresnel `(1 − metallic) F(F0_d, F90_d, c) + metallic F(base_color, 1, wo·wm)`;
+//!   at normal incidence and for smooth surfaces this is the specification's
+//!   `F(F0, F90, ·)` with `F0 = mix(F0_d, base_color, metallic)`,
+//!   `F90 = mix(F90_d, 1, metallic)` (Schlick is linear in `F0` and `F90`);
 //! - the dielectric base, weighted by `1 − max_rgb(F(F0_d, F90_d, c))` (the `fresnel_mix`
 //!   of `KHR_materials_specular`) and by `1 − metallic`: `(1 − transmission) · base_color
 //!   / π` (Lambert) plus `transmission ·` a smooth refraction through the interface of
@@ -20,18 +22,21 @@
 //!   of [`Dielectric`]; where refraction is impossible — total internal reflection from
 //!   inside — that share is a mirror reflection, untinted).
 //!
-//! **Where the base's Fresnel is evaluated.** The specification evaluates `fresnel_mix` at
-//! `V·H` with `H` the half vector of `wo` and `wi`, also for the diffuse base. That form
-//! gains energy at grazing incidence (a smooth white dielectric at 87° reflects about 0.78
-//! specularly, while the `V·H`-weighted Lambert base still returns about 0.95), so this
-//! material evaluates the base's weight at the macro normal, `c`: then a smooth surface
-//! conserves energy exactly (`F + (1 − F) = 1`) and the white furnace stays at or below
-//! one (tested). The specular lobe itself keeps `F` at `wo·wm`, as specified. The base's
+//! **Where the dielectric Fresnel is evaluated.** The specification evaluates
+//! `fresnel_mix` at `V·H`, `H` the half vector of `wo` and `wi`, for the specular layer
+//! and the diffuse base alike. That form gains energy at grazing incidence: a smooth white
+//! dielectric at 87° reflects about 0.78 specularly while the `V·H`-weighted Lambert base
+//! still returns about 0.95. This material evaluates the dielectric Fresnel at the macro
+//! normal, `c`, for both the base's weight and the dielectric specular layer, so that a
+//! white dielectric returns `F_d E + (1 − max F_d) ≤ 1` exactly (`E ≤ 1` is the GGX
+//! lobe's white albedo); keeping `V·H` in the layer alone still gains about 0.1% at
+//! moderate roughness (Jensen: `F` is convex), which the white furnace test caught. The
+//! metal part, which has no base under it, keeps `F` at `wo·wm` as specified. The base's
 //! weight depends on `wo` only, so the diffuse part is not reciprocal (an albedo-scaling
-//! approximation, like Mitsuba's and Blender's principled BSDFs).
+//! approximation, as in Mitsuba's and Blender's principled BSDFs).
 //!
 //! **Smooth and rough.** A roughness below 0.01 (`α` below [`Ggx::MIN_ALPHA`] = 1e-4) is
-//! smooth: the specular lobe is a delta mirror weighted by `F(F0, F90, c)`. Otherwise `α`
+//! smooth: the specular lobe is a delta mirror weighted by its Fresnel at `c`. Otherwise `α`
 //! is used as it is (no clamp is needed: [`Ggx`] is stable down to 1e-4). The transmitted
 //! lobe is always smooth: **roughness does not blur transmission** (rough refraction is
 //! not implemented). A material is [`is_delta`](Pbr::is_delta) only when every lobe is a
@@ -47,7 +52,7 @@
 //!
 //! # Sampling
 //! One lobe is chosen by `uc` in proportion to its weight at `wo`: specular
-//! `max_rgb(F(F0, F90, c))` (at least 1e-3 when the lobe exists), diffuse `max_rgb` of its
+//! `max_rgb` of its Fresnel at `c` (at least 1e-3 when the lobe exists), diffuse `max_rgb` of its
 //! factor, transmission likewise. The specular lobe draws visible normals (Heitz 2018,
 //! through [`Ggx::sample_reflection`]), the diffuse lobe a cosine-weighted direction; `pdf`
 //! is the mixture `p_d · cos θi / π + p_s · D_wo(wm) / (4 wo·wm)` and the weight is
@@ -217,7 +222,8 @@ impl Pbr {
         let diffuse = (1.0 - m) * (1.0 - t) > 0.0;
         let (f0_d, f90_d) = self.dielectric_f0_f90();
         let specular = m > 0.0 || max_rgb(f0_d) > 0.0 || f90_d > 0.0;
-        !diffuse && !(specular && self.distribution().is_some())
+        let rough_specular = specular && self.distribution().is_some();
+        !(diffuse || rough_specular)
     }
 
     /// The lobes seen from `wo` (any side, `wo.z != 0`).

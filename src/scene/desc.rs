@@ -112,6 +112,8 @@ pub enum MaterialKind {
     Mirror,
     Metal,
     Dielectric,
+    /// The glTF 2.0 metallic-roughness material (`material::Pbr`).
+    Pbr,
 }
 
 /// `[materials.NAME]`: one flat table whose `type` says which keys apply.
@@ -134,6 +136,18 @@ pub struct MaterialDesc {
     pub bump: Option<String>,
     /// Height per unit of UV (image and checker) or of world space (noise); default 1.
     pub bump_strength: Option<f32>,
+    /// `pbr`: the base colour (diffuse albedo, metal F0, transmission tint).
+    pub base_color: Option<ColorDesc>,
+    /// `pbr`: 0 dielectric to 1 metal.
+    pub metallic: Option<f32>,
+    /// `pbr`: the `KHR_materials_specular` factor and colour.
+    pub specular: Option<f32>,
+    pub specular_color: Option<[f32; 3]>,
+    /// `pbr`: the `KHR_materials_transmission` factor.
+    pub transmission: Option<f32>,
+    /// `pbr`: an image texture (linear data) whose G channel multiplies `roughness` and B
+    /// channel `metallic`, as glTF's `metallicRoughnessTexture`.
+    pub metallic_roughness: Option<String>,
 }
 
 /// A material colour: an RGB constant, or the name of a texture.

@@ -59,6 +59,9 @@ pub struct Scene {
     pub material_textures: Vec<Option<u32>>,
     /// Per material: what bends its shading normal.
     pub material_normals: Vec<NormalMod>,
+    /// Per material: the texture whose G and B channels multiply a `pbr` material's
+    /// roughness and metallic (glTF's `metallicRoughnessTexture`), if any.
+    pub material_metallic_roughness: Vec<Option<u32>>,
     pub textures: Vec<Texture>,
     pub lights: Vec<Light>,
     /// Chooses a light in proportion to its power (path integrator).
@@ -191,16 +194,24 @@ impl Scene {
         &self.materials[self.objects[object as usize].material as usize]
     }
 
-    /// The material at a hit (a small `Copy` value), its textured colour filled in.
-    /// Untextured materials are returned as they are: a scene without textures evaluates none.
+    /// The material at a hit (a small `Copy` value), its textured colour (and a `pbr`
+    /// material's textured roughness and metallic) filled in. Untextured materials are
+    /// returned as they are: a scene without textures evaluates none.
     #[inline]
     pub fn material_at(&self, hit: &SurfaceHit) -> Material {
         let m = self.objects[hit.object as usize].material as usize;
-        match self.material_textures[m] {
+        let mat = match self.material_textures[m] {
             None => self.materials[m],
             Some(t) => {
                 let c = self.textures[t as usize].eval(hit.uv, hit.p);
                 self.materials[m].with_color(c)
+            }
+        };
+        match self.material_metallic_roughness[m] {
+            None => mat,
+            Some(t) => {
+                let v = self.textures[t as usize].eval(hit.uv, hit.p);
+                mat.with_metallic_roughness(v.y, v.z)
             }
         }
     }

@@ -24,6 +24,7 @@ mod load;
 mod mesh_loading;
 mod normal_maps;
 mod obj_materials;
+mod pbr;
 mod scaling_model;
 mod scene_errors;
 mod seed_golden;

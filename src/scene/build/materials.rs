@@ -1,7 +1,7 @@
 //! Material descriptions to materials: each type accepts only its own keys, and every value
 //! is range-checked, with errors at the material's line.
 use super::keys::foreign_key;
-use crate::material::{Dielectric, Diffuse, Material, Metal, Mirror};
+use crate::material::{Dielectric, Diffuse, Material, Metal, Mirror, Pbr};
 use crate::math::Rgb;
 use crate::scene::desc::{ColorDesc, MaterialDesc, MaterialKind, SceneDesc};
 use crate::scene::error::SceneError;
@@ -18,6 +18,8 @@ pub struct BuiltMaterial {
     pub texture: Option<String>,
     /// What bends its shading normal, if anything.
     pub normals: NormalDesc,
+    /// `pbr`: the image texture whose G and B channels multiply roughness and metallic.
+    pub metallic_roughness: Option<String>,
 }
 
 /// A material's normal modifier, by texture name.
@@ -41,12 +43,24 @@ pub fn build_material(
         MaterialKind::Mirror => "mirror",
         MaterialKind::Metal => "metal",
         MaterialKind::Dielectric => "dielectric",
+        MaterialKind::Pbr => "pbr",
     };
     let allowed: &[&str] = match d.kind {
         MaterialKind::Diffuse => &["albedo", "two_sided"],
         MaterialKind::Mirror => &["reflectance", "two_sided"],
         MaterialKind::Metal => &["reflectance", "roughness", "two_sided"],
         MaterialKind::Dielectric => &["ior", "tint"],
+        MaterialKind::Pbr => &[
+            "base_color",
+            "metallic",
+            "roughness",
+            "specular",
+            "specular_color",
+            "ior",
+            "transmission",
+            "metallic_roughness",
+            "two_sided",
+        ],
     };
     let present = [
         ("albedo", d.albedo.is_some()),
@@ -55,6 +69,12 @@ pub fn build_material(
         ("ior", d.ior.is_some()),
         ("tint", d.tint.is_some()),
         ("two_sided", d.two_sided.is_some()),
+        ("base_color", d.base_color.is_some()),
+        ("metallic", d.metallic.is_some()),
+        ("specular", d.specular.is_some()),
+        ("specular_color", d.specular_color.is_some()),
+        ("transmission", d.transmission.is_some()),
+        ("metallic_roughness", d.metallic_roughness.is_some()),
     ];
     if let Some(key) = foreign_key(&present, allowed) {
         return Err(err(format!(
@@ -133,11 +153,54 @@ pub fn build_material(
                 tint: unit("tint", &d.tint, 1.0)?,
             })
         }
+        MaterialKind::Pbr => {
+            // glTF's defaults: a white, fully rough metal.
+            let factor = |key: &str, v: Option<f32>, default: f32| {
+                let x = v.unwrap_or(default);
+                if (0.0..=1.0).contains(&x) {
+                    Ok(x)
+                } else {
+                    Err(err(format!(
+                        "material `{name}`: `{key}` must be in [0, 1], not {x}"
+                    )))
+                }
+            };
+            let ior = d.ior.unwrap_or(1.5);
+            if !(ior > 0.0 && ior.is_finite()) {
+                return Err(err(format!(
+                    "material `{name}`: `ior` must be positive, not {ior}"
+                )));
+            }
+            let specular_color = Rgb::from(d.specular_color.unwrap_or([1.0; 3]));
+            if !specular_color.is_finite() || specular_color.min_element() < 0.0 {
+                return Err(err(format!(
+                    "material `{name}`: `specular_color` must be finite and at least 0, not \
+                     {specular_color}"
+                )));
+            }
+            let transmission = factor("transmission", d.transmission, 0.0)?;
+            if transmission > 0.0 && !two_sided {
+                return Err(err(format!(
+                    "material `{name}`: a transmissive material must be two-sided \
+                     (light leaves through its back)"
+                )));
+            }
+            Material::Pbr(Pbr {
+                base_color: unit("base_color", &d.base_color, 1.0)?,
+                metallic: factor("metallic", d.metallic, 1.0)?,
+                roughness: factor("roughness", d.roughness, 1.0)?,
+                specular: factor("specular", d.specular, 1.0)?,
+                specular_color,
+                ior,
+                transmission,
+            })
+        }
     };
     Ok(BuiltMaterial {
         bsdf,
         two_sided,
         texture,
         normals,
+        metallic_roughness: d.metallic_roughness.clone(),
     })
 }

@@ -283,6 +283,7 @@ impl<'a> Builder<'a> {
             two_sided_materials: palette.two_sided,
             material_textures: palette.textures_of,
             material_normals: palette.normals,
+            material_metallic_roughness: palette.metallic_roughness_of,
             textures: palette.textures,
             lights: top.lights,
             light_pick,

@@ -25,6 +25,8 @@ pub(super) struct Palette {
     pub two_sided: Vec<bool>,
     pub textures_of: Vec<Option<u32>>,
     pub normals: Vec<NormalMod>,
+    /// Per material: the texture whose G and B multiply a `pbr` roughness and metallic.
+    pub metallic_roughness_of: Vec<Option<u32>>,
     pub textures: Vec<Texture>,
     scene_ids: BTreeMap<String, u32>,
     library_ids: BTreeMap<(PathBuf, String), u32>,
@@ -37,6 +39,7 @@ impl Palette {
         self.two_sided.push(two_sided);
         self.textures_of.push(texture);
         self.normals.push(n);
+        self.metallic_roughness_of.push(None);
         self.materials.len() as u32 - 1
     }
 }
@@ -155,11 +158,34 @@ impl Builder<'_> {
                 NormalMod::Bump(i, strength)
             }
         };
+        let metallic_roughness = match &built.metallic_roughness {
+            None => None,
+            Some(t) => {
+                let i = self.texture(
+                    t,
+                    ColorSpace::Linear,
+                    m,
+                    &mut pal.texture_ids,
+                    &mut pal.textures,
+                    info,
+                )?;
+                if !matches!(pal.textures[i as usize], Texture::Image { .. }) {
+                    return Err(self.err(
+                        m,
+                        format!(
+                            "material `{name}`: `metallic_roughness` must name an image texture"
+                        ),
+                    ));
+                }
+                Some(i)
+            }
+        };
         if normals != NormalMod::None {
             info.normal_maps += 1;
         }
         info.materials.push(name.to_string());
         let id = pal.push(built.bsdf, built.two_sided, texture, normals);
+        pal.metallic_roughness_of[id as usize] = metallic_roughness;
         pal.scene_ids.insert(name.to_string(), id);
         Ok(id)
     }
