@@ -406,8 +406,7 @@ mod tests {
                     assert_finite_rgb(m.eval(wo, wi), &format!("eval {m:?} {wo} {wi}"));
                     let p = m.pdf(wo, wi);
                     assert!(p.is_finite() && p >= 0.0, "pdf {m:?} {wo} {wi}: {p}");
-                    if !same_side(wo, wi) && !matches!(m, Material::Dielectric(_)) {
-                        // (Pbr transmission is a delta lobe: not in eval or pdf.)
+                    if !same_side(wo, wi) && !transmits(&m) {
                         assert_eq!(m.eval(wo, wi), Rgb::ZERO, "{m:?} {wo} {wi}");
                         assert_eq!(p, 0.0);
                     }

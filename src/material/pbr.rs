@@ -17,10 +17,13 @@
 //!   `F90 = mix(F90_d, 1, metallic)` (Schlick is linear in `F0` and `F90`);
 //! - the dielectric base, weighted by `1 − max_rgb(F(F0_d, F90_d, c))` (the `fresnel_mix`
 //!   of `KHR_materials_specular`) and by `1 − metallic`: `(1 − transmission) · base_color
-//!   / π` (Lambert) plus `transmission ·` a smooth refraction through the interface of
-//!   index `ior`, tinted by `base_color` (weight `base_color / η²`, the radiance scaling
-//!   of [`Dielectric`]; where refraction is impossible — total internal reflection from
-//!   inside — that share is a mirror reflection, untinted).
+//!   / π` (Lambert) plus `transmission ·` a refraction through the interface of index
+//!   `ior`, tinted by `base_color`, with the radiance scaling `1 / η²` of [`Dielectric`]:
+//!   GGX microfacet transmission (Walter et al. 2007, as pbrt-v4) for a rough surface,
+//!   the base's Fresnel weight standing in for the microfacet's `1 − F`; Snell's direction
+//!   for a smooth one (where refraction is impossible — total internal reflection from
+//!   inside — the smooth share is a mirror reflection, untinted; a rough facet that
+//!   reflects totally loses its share).
 //!
 //! **Where the dielectric Fresnel is evaluated.** The specification evaluates
 //! `fresnel_mix` at `V·H`, `H` the half vector of `wo` and `wi`, for the specular layer
@@ -37,14 +40,14 @@
 //!
 //! **Smooth and rough.** A roughness below 0.01 (`α` below [`Ggx::MIN_ALPHA`] = 1e-4) is
 //! smooth: the specular lobe is a delta mirror weighted by its Fresnel at `c`. Otherwise `α`
-//! is used as it is (no clamp is needed: [`Ggx`] is stable down to 1e-4). The transmitted
-//! lobe is always smooth: **roughness does not blur transmission** (rough refraction is
-//! not implemented). A material is [`is_delta`](Pbr::is_delta) only when every lobe is a
-//! delta: a smooth metal (`metallic = 1`, a Schlick mirror with `F0 = base_color`) or a
-//! smooth fully transmissive dielectric (as [`Dielectric`], with Schlick instead of the
-//! exact Fresnel). Otherwise delta and non-delta lobes mix: `eval` and `pdf` cover the
-//! non-delta ones, and `sample` returns delta samples flagged `delta` with the lobe's
-//! probability as `pdf`, which the path tracer handles per sample.
+//! is used as it is (no clamp is needed: [`Ggx`] is stable down to 1e-4), for the
+//! reflection and the transmission alike. A material is [`is_delta`](Pbr::is_delta) only
+//! when every lobe is a delta: a smooth metal (`metallic = 1`, a Schlick mirror with
+//! `F0 = base_color`) or a smooth fully transmissive dielectric (as [`Dielectric`], with
+//! Schlick instead of the exact Fresnel). A smooth material with a diffuse part mixes delta
+//! and non-delta lobes: `eval` and `pdf` cover the non-delta ones, and `sample` returns
+//! delta samples flagged `delta` with the lobe's probability as `pdf`, which the path
+//! tracer handles per sample.
 //!
 //! With `specular = 0` and `metallic = 0` (and no transmission) the material is exactly
 //! [`Diffuse`](super::Diffuse) with `albedo = base_color`: the same `eval`, `pdf` and
@@ -54,9 +57,11 @@
 //! One lobe is chosen by `uc` in proportion to its weight at `wo`: specular
 //! `max_rgb` of its Fresnel at `c` (at least 1e-3 when the lobe exists), diffuse `max_rgb` of its
 //! factor, transmission likewise. The specular lobe draws visible normals (Heitz 2018,
-//! through [`Ggx::sample_reflection`]), the diffuse lobe a cosine-weighted direction; `pdf`
-//! is the mixture `p_d · cos θi / π + p_s · D_wo(wm) / (4 wo·wm)` and the weight is
-//! `eval / pdf` of the mixture (one-sample MIS of the two).
+//! through [`Ggx::sample_reflection`]), the diffuse lobe a cosine-weighted direction, the
+//! rough transmission a visible normal through which `wo` refracts; `pdf` is the mixture
+//! `p_d · cos θi / π + p_s · D_wo(wm) / (4 wo·wm)` on `wo`'s side (the transmission's
+//! `p_t D_wo(wm) |wi·wm| / d²` on the other) and the weight is `eval / pdf` of the
+//! mixture (one-sample MIS of the lobes).
 //!
 //! Parameters are clamped into range (`metallic`, `roughness`, `specular`, `transmission`
 //! to `[0, 1]`, colours to `[0, 1]`, `ior` as [`Dielectric::eta`]); NaN means the default.
@@ -142,6 +147,10 @@ struct Lobes {
     /// base_color / η²` and `η²`; under total internal reflection the mirror direction,
     /// `(1 − metallic) transmission w` (untinted) and 1. `None` without transmission.
     transmitted: Option<(Vec3, Rgb, f32)>,
+    /// `(1 − metallic) transmission w base_color`, the rough transmission's factor.
+    kt: Rgb,
+    /// `η = η_t / η_i` across the surface as seen from `wo` (`ior` from outside).
+    eta: f32,
     /// Selection probabilities of the specular, diffuse and transmitted lobes.
     p_s: f32,
     p_d: f32,
@@ -161,6 +170,29 @@ struct Pair {
     value: Rgb,
     pdf: f32,
     weight: Rgb,
+}
+
+/// A rough transmission pair and its `η²`.
+struct Transmission {
+    pair: Pair,
+    eta2: f32,
+}
+
+/// Refracts `w` (on `n`'s side, `w·n > 0`) through a facet of normal `n` into the medium of
+/// relative index `eta = η_t / η_i`; `None` under total internal reflection or when the
+/// result does not leave through the other side of the macro surface.
+fn refract_about(w: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = w.dot(n);
+    if cos_i.is_nan() || cos_i <= 0.0 {
+        return None;
+    }
+    let sin2_t = (1.0 - cos_i * cos_i).max(0.0) / (eta * eta);
+    if sin2_t.is_nan() || sin2_t >= 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let wt = (n * (cos_i / eta - cos_t) - w / eta).try_normalize()?;
+    (wt.z < 0.0).then_some(wt)
 }
 
 impl Pbr {
@@ -222,8 +254,9 @@ impl Pbr {
         let diffuse = (1.0 - m) * (1.0 - t) > 0.0;
         let (f0_d, f90_d) = self.dielectric_f0_f90();
         let specular = m > 0.0 || max_rgb(f0_d) > 0.0 || f90_d > 0.0;
-        let rough_specular = specular && self.distribution().is_some();
-        !(diffuse || rough_specular)
+        let transmits = (1.0 - m) * t > 0.0;
+        let rough = self.distribution().is_some();
+        !(diffuse || rough && (specular || transmits))
     }
 
     /// The lobes seen from `wo` (any side, `wo.z != 0`).
@@ -242,7 +275,15 @@ impl Pbr {
         let fd = f_d * (1.0 - m);
         let kd = base * ((1.0 - m) * (1.0 - t) * w);
         let share = (1.0 - m) * t * w;
-        let transmitted = (share > 0.0).then(|| match refract(wo, self.eta()) {
+        let kt = base * share;
+        let ggx = self.distribution();
+        let eta = if wo.z > 0.0 {
+            self.eta()
+        } else {
+            1.0 / self.eta()
+        };
+        let smooth = ggx.is_none();
+        let transmitted = (share > 0.0 && smooth).then(|| match refract(wo, self.eta()) {
             Some((wt, eta)) => {
                 let eta2 = eta * eta;
                 (wt, base * (share / eta2), eta2)
@@ -256,7 +297,11 @@ impl Pbr {
         };
         let w_d = max_rgb(kd);
         // The transmitted lobe's weight before the radiance scaling 1/η².
-        let w_t = transmitted.map_or(0.0, |(_, k, eta2)| max_rgb(k) * eta2);
+        let w_t = match transmitted {
+            Some((_, k, eta2)) => max_rgb(k) * eta2,
+            None if share > 0.0 => max_rgb(kt),
+            None => 0.0,
+        };
         let sum = w_s + w_d + w_t;
         let (p_s, p_d, p_t) = if sum > 0.0 && sum.is_finite() {
             (w_s / sum, w_d / sum, w_t / sum)
@@ -268,10 +313,12 @@ impl Pbr {
             fd,
             metallic: m,
             base,
-            ggx: self.distribution(),
+            ggx,
             specular,
             kd,
             transmitted,
+            kt,
+            eta,
             p_s,
             p_d,
             p_t,
@@ -313,32 +360,71 @@ impl Pbr {
         (value.is_finite() && weight.is_finite()).then_some(Pair { value, pdf, weight })
     }
 
-    /// `wo` and `wi` mirrored into the upper hemisphere when `wo` is below (two-sided);
-    /// `None` unless they are strictly on the same side.
-    #[inline]
-    fn upper(wo: Vec3, wi: Vec3) -> Option<(Vec3, Vec3)> {
-        if !same_side(wo, wi) {
+    /// The rough transmission for `wo` above and `wi` below the surface (Walter et al.
+    /// 2007, as pbrt-v4's dielectric BTDF): with the generalised half vector
+    /// `wm ∝ wo + η wi` (facing up) and `d = wi·wm + wo·wm / η`,
+    /// `f|cos θi| = kt D G2 |wi·wm| (wo·wm) / (cos θo d²) / η²` (`kt` in place of the
+    /// microfacet's `1 − F`, and the radiance scaling `1 / η²`), sampled as visible normals
+    /// refracted: `pdf = p_t D_wo(wm) |wi·wm| / d²`.
+    fn transmission(&self, l: &Lobes, wo: Vec3, wi: Vec3) -> Option<Transmission> {
+        let ggx = l.ggx.as_ref()?;
+        if !(l.p_t > 0.0 && wo.z > 0.0 && wi.z < 0.0) {
             return None;
         }
-        Some(if wo.z < 0.0 {
-            (flip_z(wo), flip_z(wi))
-        } else {
-            (wo, wi)
+        let eta = l.eta;
+        let wm = (wo + wi * eta).try_normalize()?;
+        let wm = if wm.z < 0.0 { -wm } else { wm };
+        let (cos_om, cos_im) = (wo.dot(wm), wi.dot(wm));
+        if !(cos_om > 0.0 && cos_im < 0.0) {
+            return None; // a back-facing microfacet
+        }
+        let den = cos_im + cos_om / eta;
+        let den2 = den * den;
+        if den2.is_nan() || den2 <= 0.0 {
+            return None;
+        }
+        let eta2 = eta * eta;
+        let f = ggx.d(wm) * ggx.g2(wo, wi) * (-cos_im * cos_om) / (wo.z * den2) / eta2;
+        let value = l.kt * f;
+        let pdf = l.p_t * ggx.pdf_visible(wo, wm) * (-cos_im) / den2;
+        if !(pdf > 0.0 && pdf.is_finite()) {
+            return None;
+        }
+        let weight = value / pdf;
+        (value.is_finite() && weight.is_finite()).then_some(Transmission {
+            pair: Pair { value, pdf, weight },
+            eta2,
         })
     }
 
-    /// `f(wo, wi) |cos θi|` of the non-delta lobes (diffuse and rough specular).
+    /// The non-delta lobes for any `wo`, `wi`: the reflection side (diffuse, rough
+    /// specular) or the rough transmission, in the frame mirrored so that `wo` is above.
+    fn non_delta(&self, wo: Vec3, wi: Vec3) -> Option<Pair> {
+        if wo.z == 0.0 || wi.z == 0.0 || wo.is_nan() || wi.is_nan() {
+            return None;
+        }
+        let l = self.lobes(wo);
+        let (o, i) = if wo.z < 0.0 {
+            (flip_z(wo), flip_z(wi))
+        } else {
+            (wo, wi)
+        };
+        if i.z > 0.0 {
+            self.pair(&l, o, i)
+        } else {
+            self.transmission(&l, o, i).map(|t| t.pair)
+        }
+    }
+
+    /// `f(wo, wi) |cos θi|` of the non-delta lobes (diffuse, rough specular, rough
+    /// transmission).
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Rgb {
-        Self::upper(wo, wi)
-            .and_then(|(o, i)| self.pair(&self.lobes(wo), o, i))
-            .map_or(Rgb::ZERO, |p| p.value)
+        self.non_delta(wo, wi).map_or(Rgb::ZERO, |p| p.value)
     }
 
     /// The density with which [`Pbr::sample`] returns `wi` from its non-delta lobes.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        Self::upper(wo, wi)
-            .and_then(|(o, i)| self.pair(&self.lobes(wo), o, i))
-            .map_or(0.0, |p| p.pdf)
+        self.non_delta(wo, wi).map_or(0.0, |p| p.pdf)
     }
 
     /// Picks a lobe with `uc` and draws its direction with `u`.
@@ -367,10 +453,20 @@ impl Pbr {
                 }
                 Some(ggx) => ggx.sample_reflection(wo_up, u)?,
             }
-        } else if uc < l.p_s + l.p_t
-            && let Some((wt, k, eta2)) = l.transmitted
-        {
-            return delta(wt, k / l.p_t, l.p_t, eta2);
+        } else if uc < l.p_s + l.p_t {
+            if let Some((wt, k, eta2)) = l.transmitted {
+                return delta(wt, k / l.p_t, l.p_t, eta2);
+            }
+            let wm = l.ggx.as_ref()?.sample_visible(wo_up, u)?;
+            let wi_up = refract_about(wo_up, wm, l.eta)?;
+            let t = self.transmission(&l, wo_up, wi_up)?;
+            return Some(BsdfSample {
+                wi: back(wi_up),
+                weight: t.pair.weight,
+                pdf: t.pair.pdf,
+                delta: false,
+                eta2: t.eta2,
+            });
         } else {
             cos_hemisphere(u)
         };

@@ -210,13 +210,17 @@ fn sample_weight_is_eval_over_pdf() {
                     continue;
                 }
                 rough += 1;
-                assert!(same_side(wo, s.wi));
+                assert!(same_side(wo, s.wi) || t > 0.0);
+                if !same_side(wo, s.wi) {
+                    let eta = if wo.z > 0.0 { 1.5f32 } else { 1.0 / 1.5 };
+                    assert!((s.eta2 - eta * eta).abs() < 1e-6);
+                }
                 assert_eq!(s.pdf, m.pdf(wo, s.wi));
                 let ratio = m.eval(wo, s.wi) / s.pdf;
                 let err = (ratio - s.weight).abs().max_element();
                 assert!(err <= 1e-4 * s.weight.max_element().max(1.0), "{r}: {s:?}");
             }
-            let (has_rough, has_smooth) = (r >= 0.01 || t < 1.0, r < 0.01 || t > 0.0);
+            let (has_rough, has_smooth) = (r >= 0.01 || t < 1.0, r < 0.01);
             assert_eq!(rough > 0, has_rough, "{r} {metallic} {t} {wo}");
             assert_eq!(smooth > 0, has_smooth, "{r} {metallic} {t} {wo}");
         }
@@ -372,4 +376,36 @@ fn texture_hooks() {
     assert_eq!((p.roughness, p.metallic), (0.25, 0.2));
     let d = Material::Diffuse(Diffuse::new(RED));
     assert_eq!(d.with_metallic_roughness(0.5, 0.5), d);
+}
+
+/// Rough transmission narrows to the smooth refraction as roughness falls: the transmitted
+/// samples of roughness 0.1 (α = 0.01) mostly lie within 2.6° of Snell's direction, and
+/// their power `E[weight η²]` is the transmitted share, less the little lost to shadowing.
+#[test]
+fn rough_transmission_tends_to_the_refraction() {
+    let m = pbr(Rgb::ONE, 0.0, 0.1, 1.0);
+    let mut rng = Pcg32::new(49, 5);
+    for wo in [dir(1.0, 0.0), dir(0.7, 0.3), -dir(0.9, 1.0)] {
+        let (wt, _) = refract(wo, 1.5).unwrap();
+        let n = 20_000;
+        let (mut power, mut near, mut through) = (0.0f64, 0usize, 0usize);
+        for s in draw(&m, wo, n, &mut rng) {
+            if !same_side(s.wi, wo) {
+                through += 1;
+                near += usize::from(s.wi.dot(wt) > 0.999);
+                power += (s.weight.x * s.eta2) as f64;
+            }
+        }
+        let share = 1.0 - fresnel::schlick(Rgb::splat(0.04), wo.z.abs()).x as f64;
+        let power = power / n as f64;
+        let near = near as f64 / through as f64;
+        assert!(
+            near > 0.9,
+            "{wo}: {near} of the samples near Snell's direction"
+        );
+        assert!(
+            power <= share + 1e-3 && power > share - 0.03,
+            "{wo}: {power} vs {share}"
+        );
+    }
 }
