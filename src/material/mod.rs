@@ -334,13 +334,14 @@ mod tests {
         v
     }
 
-    /// A material whose samples may leave through the surface, or that mixes delta and
-    /// non-delta lobes (a `pbr` with transmission or a smooth dielectric reflection).
+    /// A material whose samples (and eval, pdf) may reach through the surface.
     fn transmits(m: &Material) -> bool {
         matches!(m, Material::Dielectric(_))
             || matches!(m, Material::Pbr(p) if p.transmission > 0.0)
     }
 
+    /// A material that may mix delta and non-delta lobes (a smooth `pbr` with a diffuse
+    /// part): its samples' `delta` flag need not equal `is_delta`.
     fn mixes_delta(m: &Material) -> bool {
         matches!(m, Material::Pbr(_))
     }

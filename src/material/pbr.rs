@@ -12,7 +12,7 @@
 //! - `F0 = mix(F0_d, base_color, metallic)`, `F90 = mix(F90_d, 1, metallic)`;
 //! - specular: the GGX microfacet BRDF of [`Ggx`] (height-correlated Smith `G2`) times
 //!   the Fresnel `(1 − metallic) F(F0_d, F90_d, c) + metallic F(base_color, 1, wo·wm)`;
-//!   at normal incidence and for smooth surfaces this is the specification's
+//!   for smooth surfaces (`wm` = the normal) this is the specification's
 //!   `F(F0, F90, ·)` with `F0 = mix(F0_d, base_color, metallic)`,
 //!   `F90 = mix(F90_d, 1, metallic)` (Schlick is linear in `F0` and `F90`);
 //! - the dielectric base, weighted by `1 − max_rgb(F(F0_d, F90_d, c))` (the `fresnel_mix`
@@ -54,8 +54,8 @@
 //! `sample`, bit for bit (tested).
 //!
 //! # Sampling
-//! One lobe is chosen by `uc` in proportion to its weight at `wo`: specular
-//! `max_rgb` of its Fresnel at `c` (at least 1e-3 when the lobe exists), diffuse `max_rgb` of its
+//! One lobe is chosen by `uc` in proportion to its weight at `wo`: specular `max_rgb` of
+//! its Fresnel at `c` (at least 1e-3 when the lobe exists), diffuse `max_rgb` of its
 //! factor, transmission likewise. The specular lobe draws visible normals (Heitz 2018,
 //! through [`Ggx::sample_reflection`]), the diffuse lobe a cosine-weighted direction, the
 //! rough transmission a visible normal through which `wo` refracts; `pdf` is the mixture
@@ -64,7 +64,10 @@
 //! mixture (one-sample MIS of the lobes).
 //!
 //! Parameters are clamped into range (`metallic`, `roughness`, `specular`, `transmission`
-//! to `[0, 1]`, colours to `[0, 1]`, `ior` as [`Dielectric::eta`]); NaN means the default.
+//! and `base_color` to `[0, 1]`, `specular_color` to at least 0, `ior` as
+//! [`Dielectric::eta`]); a NaN factor means 0 (`metallic`, `transmission`) or 1
+//! (`roughness`, `specular`). The scene builder rejects such values before they get here;
+//! the clamps guard textured values.
 //!
 //! ```toml
 //! [materials.plastic]
@@ -137,7 +140,7 @@ struct Lobes {
     /// `metallic` and `base_color`: the metal part is `metallic F(base_color, 1, wo·wm)`.
     metallic: f32,
     base: Rgb,
-    /// The rough specular lobe's distribution; `None` when smooth (a delta mirror).
+    /// The rough lobes' distribution (reflection and transmission); `None` when smooth.
     ggx: Option<Ggx>,
     /// Whether the specular lobe exists at all (`F0` or `F90` nonzero).
     specular: bool,
