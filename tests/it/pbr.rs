@@ -197,3 +197,46 @@ fn bad_pbr_keys_are_refused_at_their_line() {
         "{msg}"
     );
 }
+
+/// Glassy, glossy and metallic `pbr` spheres (rough and smooth transmission, a smooth
+/// plastic mixing delta and non-delta lobes) render without a NaN or a negative value
+/// under both integrators, and not black.
+#[test]
+fn transmissive_and_mixed_materials_render_finite() {
+    for integrator in ["path", "whitted"] {
+        for material in [
+            &[
+                "type = \"pbr\"",
+                "metallic = 0",
+                "roughness = 0",
+                "transmission = 1",
+            ][..],
+            &[
+                "type = \"pbr\"",
+                "metallic = 0",
+                "roughness = 0.3",
+                "transmission = 1",
+                "ior = 1.33",
+            ],
+            &[
+                "type = \"pbr\"",
+                "base_color = [0.2, 0.5, 0.8]",
+                "metallic = 0",
+                "roughness = 0",
+            ],
+            &[
+                "type = \"pbr\"",
+                "metallic = 0.5",
+                "roughness = 0.2",
+                "transmission = 0.5",
+            ],
+        ] {
+            let img = pixels("pbr-finite", &scene(material, integrator, ""));
+            assert!(
+                img.iter().flatten().all(|v| v.is_finite() && *v >= 0.0),
+                "{integrator} {material:?}"
+            );
+            assert!(img.iter().any(|p| p[0] > 0.01), "{integrator} {material:?}");
+        }
+    }
+}
