@@ -16,7 +16,7 @@ pub struct SceneDesc {
     /// Default render settings; command-line flags override them.
     #[serde(default)]
     pub render: RenderDesc,
-    /// An optional constant environment radiance seen by rays that leave the scene.
+    /// An optional environment seen by rays that leave the scene: a constant radiance or a map.
     pub environment: Option<Spanned<EnvironmentDesc>>,
     /// Named materials, referred to by objects.
     #[serde(default)]
@@ -97,11 +97,18 @@ impl IntegratorKind {
     }
 }
 
-/// `[environment]`.
+/// `[environment]`: exactly one of a constant `radiance` or an equirectangular map `file`
+/// (see `light::envmap`), the map with an optional `rotation` (degrees about world +y),
+/// `scale` (a radiance multiplier, default 1) and Whitted `samples` (default 1).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentDesc {
-    pub radiance: [f32; 3],
+    pub radiance: Option<[f32; 3]>,
+    /// An `.exr` or `.hdr` file, relative to the scene file.
+    pub file: Option<String>,
+    pub rotation: Option<f64>,
+    pub scale: Option<f32>,
+    pub samples: Option<u32>,
 }
 
 /// The material types.
@@ -184,6 +191,9 @@ pub struct TextureDesc {
     pub wrap: Option<String>,
     /// UV repeats (image, checker) or world frequency (turbulence, marble).
     pub scale: Option<f32>,
+    /// Image: a colour in [0, 1] that multiplies every texel (default white), as a glTF
+    /// material's factor multiplies its texture.
+    pub tint: Option<[f32; 3]>,
     /// Checker: the colours of even and odd squares.
     pub even: Option<[f32; 3]>,
     pub odd: Option<[f32; 3]>,
@@ -216,6 +226,8 @@ pub enum ShapeKind {
     Quad,
     Plane,
     Mesh,
+    /// A whole glTF scene (`file`), placed by `transform`: its meshes, materials and lights.
+    Gltf,
 }
 
 impl ShapeKind {
@@ -225,6 +237,7 @@ impl ShapeKind {
             ShapeKind::Quad => "quad",
             ShapeKind::Plane => "plane",
             ShapeKind::Mesh => "mesh",
+            ShapeKind::Gltf => "gltf",
         }
     }
 }
