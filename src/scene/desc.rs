@@ -155,6 +155,15 @@ pub struct MaterialDesc {
     /// `pbr`: an image texture (linear data) whose G channel multiplies `roughness` and B
     /// channel `metallic`, as glTF's `metallicRoughnessTexture`.
     pub metallic_roughness: Option<String>,
+    /// Coverage (glTF's alpha): `"mask"` (a ray goes through where coverage is under
+    /// `alpha_cutoff`) or `"blend"` (through with probability 1 − coverage). Any type.
+    pub alpha_mode: Option<String>,
+    /// Coverage factor in [0, 1] (default 1), times `alpha_map`'s alpha channel if given.
+    pub alpha: Option<f32>,
+    /// The name of an image texture whose alpha channel is the coverage.
+    pub alpha_map: Option<String>,
+    /// `"mask"`'s cutoff (default 0.5).
+    pub alpha_cutoff: Option<f32>,
 }
 
 /// A material colour: an RGB constant, or the name of a texture.

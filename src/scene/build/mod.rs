@@ -20,6 +20,7 @@ use textures::TextureBuilder;
 use toml::Spanned;
 
 mod accel;
+mod alpha;
 mod environment;
 mod gltf_file;
 mod gltf_objects;
@@ -330,6 +331,8 @@ impl<'a> Builder<'a> {
             material_textures: palette.textures_of,
             material_normals: palette.normals,
             material_metallic_roughness: palette.metallic_roughness_of,
+            has_alpha: palette.alpha.iter().any(Option::is_some),
+            material_alpha: palette.alpha,
             textures: palette.textures,
             lights: top.lights,
             light_pick,
