@@ -330,6 +330,7 @@ impl<'a> Builder<'a> {
             two_sided_materials: palette.two_sided,
             material_textures: palette.textures_of,
             material_normals: palette.normals,
+            material_metallic_roughness: palette.metallic_roughness_of,
             has_alpha: palette.alpha.iter().any(Option::is_some),
             material_alpha: palette.alpha,
             textures: palette.textures,
