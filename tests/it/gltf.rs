@@ -63,9 +63,10 @@ fn every_shared_gltf_file_loads_and_renders_finite() {
         let varied = (0..24).any(|y| (0..24).any(|x| image.get(x, y) != first));
         let furnace = ["Mesh_PrimitiveMode_04.gltf", "cubevc.glb", "testplate.glb"];
         if furnace.contains(&file) {
-            // White (the spec's default material) under the white sky that an unlit file gets:
-            // a furnace, where the model all but disappears. The image stays near white, so
-            // the material neither loses nor makes much light. (cubevc's colours are vertex
+            // White (the spec's default material: metallic 1, roughness 1) under the white sky
+            // that an unlit file gets: a furnace. The image stays under white (the material
+            // makes no light) and near it (single-scattering GGX at roughness 1 loses up to a
+            // third at grazing angles, nothing near normal incidence). (cubevc's colours are vertex
             // colours, COLOR_0, which distray does not read yet: it warns.)
             let mut sum = 0.0f64;
             for y in 0..24 {
@@ -74,7 +75,7 @@ fn every_shared_gltf_file_loads_and_renders_finite() {
                 }
             }
             let mean = sum / (24.0 * 24.0 * 3.0);
-            assert!((0.8..=1.01).contains(&mean), "{file}: mean {mean}");
+            assert!((0.6..=1.01).contains(&mean), "{file}: mean {mean}");
         } else {
             assert!(varied, "{file}: a uniform image");
         }

@@ -202,13 +202,29 @@ impl Ctx<'_> {
                     .collect(),
             )
         };
-        t.insert("type".into(), "diffuse".into());
-        let albedo = match &m.base_color_texture {
+        let num = |v: f32| toml::Value::Float(v as f64);
+        t.insert("type".into(), "pbr".into());
+        let base = match &m.base_color_texture {
             Some(tex) => toml::Value::String(self.texture(tex, &m.base_color[..3], desc)?),
             None => rgb(&m.base_color),
         };
-        t.insert("albedo".into(), albedo);
-        t.insert("two_sided".into(), m.double_sided.into());
+        t.insert("base_color".into(), base);
+        t.insert("metallic".into(), num(m.metallic));
+        t.insert("roughness".into(), num(m.roughness));
+        t.insert("specular".into(), num(m.specular));
+        t.insert("specular_color".into(), rgb(&m.specular_color));
+        // glTF's ior 0 means "no refraction index"; distray keeps the core spec's 1.5 then.
+        t.insert("ior".into(), num(if m.ior >= 1.0 { m.ior } else { 1.5 }));
+        if m.transmission > 0.0 {
+            t.insert("transmission".into(), num(m.transmission));
+        }
+        if let Some(tex) = &m.metallic_roughness_texture {
+            let name = self.texture(tex, &[1.0; 3], desc)?;
+            t.insert("metallic_roughness".into(), name.into());
+        }
+        // A transmissive surface is seen from both sides whatever `doubleSided` says (light
+        // must leave the glass it entered).
+        t.insert("two_sided".into(), (m.double_sided || m.transmission > 0.0).into());
         match m.alpha {
             Alpha::Opaque => {}
             Alpha::Mask(_) | Alpha::Blend => {
