@@ -550,6 +550,7 @@ mod tests {
         w.u8(Kind::Load as u8);
         w.str("a");
         w.str("b");
+        w.str("");
         write_settings(&mut w, &settings());
         w.u32(u32::MAX);
         assert!(matches!(

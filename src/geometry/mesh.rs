@@ -10,7 +10,7 @@ use super::tri_packet::{PACKET, TriPacket};
 use super::triangle::{TriHit, WatertightRay};
 use crate::mesh::MeshData;
 use crate::os::alloc::{self, OutOfMemory};
-use glam::{Vec2, Vec3A};
+use glam::{Vec2, Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 
 /// Meshes with fewer triangles than this get obvhs's slowest, best build.
@@ -245,6 +245,16 @@ impl Mesh {
         }
         let t = ((p1 - p0) * d2.y - (p2 - p0) * d1.y) / det;
         if t.is_finite() { t } else { Vec3A::ZERO }
+    }
+
+    /// The interpolated vertex colour of a hit, if the mesh has vertex colours.
+    #[inline]
+    pub fn color(&self, h: &MeshHit) -> Option<Vec3> {
+        let colors = self.data.colors.as_ref()?;
+        let idx = self.data.triangles[h.tri as usize];
+        let b0 = 1.0 - h.b1 - h.b2;
+        let v = idx.map(|k| Vec3::from(colors[k as usize]));
+        Some(v[0] * b0 + v[1] * h.b1 + v[2] * h.b2)
     }
 
     /// Object-space position, unit geometric normal (from the winding), shading normal

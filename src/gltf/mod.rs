@@ -140,29 +140,16 @@ pub fn load_bytes(path: &Path, bytes: &[u8], root: Option<&Root>) -> Result<Gltf
     let g = graph::walk(path, doc)?;
     let materials = read_materials(path, doc, &mut warnings)?;
     let mut meshes: Vec<Option<Vec<Group>>> = (0..doc.meshes().len()).map(|_| None).collect();
-    let (mut skipped, mut colours) = (0usize, 0usize);
+    let mut skipped = 0usize;
     for &(m, _) in &g.meshes {
         if meshes[m].is_none() {
             let mesh = doc.meshes().nth(m).expect("validated index");
-            meshes[m] = Some(read_mesh(
-                &src,
-                path,
-                &mesh,
-                &materials,
-                &mut skipped,
-                &mut colours,
-            )?);
+            meshes[m] = Some(read_mesh(&src, path, &mesh, &materials, &mut skipped)?);
         }
     }
     if skipped > 0 {
         warnings.push(format!(
             "{}: skipped {skipped} primitives of points or lines (they have no area)",
-            path.display()
-        ));
-    }
-    if colours > 0 {
-        warnings.push(format!(
-            "{}: {colours} primitives have vertex colours (COLOR_0), which distray does not read yet: their base colour is the material's",
             path.display()
         ));
     }
@@ -244,11 +231,10 @@ fn read_mesh(
     mesh: &::gltf::Mesh,
     materials: &[GltfMaterial],
     skipped: &mut usize,
-    colours: &mut usize,
 ) -> Result<Vec<Group>, GltfError> {
     let default = materials.len() - 1;
-    // Key: (emissive primitive index or MAX, has normals, has uvs).
-    let mut groups: BTreeMap<(usize, bool, bool), Group> = BTreeMap::new();
+    // Key: (emissive primitive index or MAX, has normals, has uvs, has colours).
+    let mut groups: BTreeMap<(usize, bool, bool, bool), Group> = BTreeMap::new();
     for prim in mesh.primitives() {
         let at = format!("/meshes/{}/primitives/{}", mesh.index(), prim.index());
         if !primitive::has_area(prim.mode()) {
@@ -256,9 +242,6 @@ fn read_mesh(
             continue;
         }
         let piece = primitive::read_piece(src, path, &prim, &at)?;
-        if prim.get(&::gltf::mesh::Semantic::Colors(0)).is_some() {
-            *colours += 1;
-        }
         let mat = prim.material().index().unwrap_or(default);
         let m = &materials[mat];
         let emissive = m.emits();
@@ -266,12 +249,14 @@ fn read_mesh(
             if emissive { prim.index() } else { usize::MAX },
             piece.normals.is_some(),
             piece.uvs.is_some(),
+            piece.colors.is_some(),
         );
         let g = groups.entry(key).or_insert_with(|| Group {
             pointer: at.clone(),
             data: MeshData {
                 normals: piece.normals.as_ref().map(|_| Vec::new()),
                 uvs: piece.uvs.as_ref().map(|_| Vec::new()),
+                colors: piece.colors.as_ref().map(|_| Vec::new()),
                 parts: Some(Box::default()),
                 ..MeshData::default()
             },
@@ -301,6 +286,9 @@ fn read_mesh(
         }
         if let (Some(u), Some(pu)) = (g.data.uvs.as_mut(), piece.uvs) {
             u.extend(pu);
+        }
+        if let (Some(c), Some(pc)) = (g.data.colors.as_mut(), piece.colors) {
+            c.extend(pc);
         }
         for t in &piece.triangles {
             g.data.triangles.push(t.map(|k| k + base as u32));

@@ -1,6 +1,6 @@
 //! One mesh primitive to triangles: its mode (TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN; points
-//! and lines are skipped by the caller), its indices (or none) and its POSITION, NORMAL and
-//! TEXCOORD_0 attributes.
+//! and lines are skipped by the caller), its indices (or none) and its POSITION, NORMAL,
+//! TEXCOORD_0 and COLOR_0 attributes.
 //!
 //! glTF's texture coordinates have `v` running down the image, distray's (as OBJ's) up, so `v`
 //! becomes `1 − v`. Without NORMAL the primitive is flat-shaded, as the spec requires: distray
@@ -17,6 +17,8 @@ pub struct Piece {
     pub positions: Vec<Vec3>,
     pub normals: Option<Vec<Vec3>>,
     pub uvs: Option<Vec<Vec2>>,
+    /// COLOR_0 (RGB or RGBA, alpha dropped), each channel clamped to [0, 1] (NaN to 1).
+    pub colors: Option<Vec<[f32; 3]>>,
     pub triangles: Vec<[u32; 3]>,
 }
 
@@ -80,6 +82,15 @@ pub fn read_piece(
         }
         None => None,
     };
+    let colors = match prim.get(&Semantic::Colors(0)) {
+        Some(a) => {
+            same_count(&a, "COLOR_0")?;
+            let v = read(src, path, &a, &attr("COLOR_0"), &[3, 4])?;
+            let unit = |c: f32| if c.is_nan() { 1.0 } else { c.clamp(0.0, 1.0) };
+            Some((0..n).map(|i| v.get::<3>(i).map(unit)).collect())
+        }
+        None => None,
+    };
     let indices = match prim.indices() {
         Some(a) => read_indices(src, path, &a, &format!("{at}/indices"), n)?,
         None => (0..n as u32).collect(),
@@ -89,6 +100,7 @@ pub fn read_piece(
         positions,
         normals,
         uvs,
+        colors,
         triangles,
     })
 }

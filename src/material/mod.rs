@@ -85,6 +85,18 @@ impl Material {
         }
     }
 
+    /// The colour that [`Material::with_color`] replaces (albedo, reflectance, tint or base
+    /// colour), for vertex colours to multiply.
+    pub fn color(&self) -> Rgb {
+        match self {
+            Material::Diffuse(d) => d.albedo,
+            Material::Mirror(m) => m.reflectance,
+            Material::Metal(m) => m.reflectance,
+            Material::Dielectric(d) => d.tint,
+            Material::Pbr(p) => p.base_color,
+        }
+    }
+
     /// The same material with its roughness and metallic factors multiplied by `roughness`
     /// and `metallic` (a glTF metallic-roughness texture's G and B); only [`Pbr`] has them,
     /// every other material is returned unchanged.

@@ -56,6 +56,9 @@ pub struct MeshData {
     pub normals: Option<Vec<Vec3>>,
     /// Texture coordinates, one per vertex, when the file has them for every vertex.
     pub uvs: Option<Vec<Vec2>>,
+    /// Linear RGB vertex colours in [0, 1], one per vertex (glTF's COLOR_0), which multiply
+    /// the material's colour; OBJ and PLY files give none.
+    pub colors: Option<Vec<[f32; 3]>>,
     /// Triangles as indices into `positions`, counter-clockwise as in the file. Polygons
     /// are cut into triangles (a fan where it stays inside, else ear clipping: [`polygon`]), so a
     /// face of n vertices gives n - 2 triangles in a row.
@@ -278,6 +281,7 @@ impl MeshData {
                 .then(|| try_with_capacity(vertices, what))
                 .transpose()
                 .map_err(oom)?,
+            colors: None,
             triangles: try_with_capacity(triangles, what).map_err(oom)?,
             parts: None,
             repairs: Default::default(),
@@ -377,6 +381,7 @@ pub enum Attribute {
     Position,
     Normal,
     Uv,
+    Color,
 }
 
 impl fmt::Display for Attribute {
@@ -385,6 +390,7 @@ impl fmt::Display for Attribute {
             Attribute::Position => "position",
             Attribute::Normal => "normal",
             Attribute::Uv => "texture coordinate",
+            Attribute::Color => "vertex colour",
         })
     }
 }
@@ -552,6 +558,7 @@ fn validate(mesh: &MeshData) -> Result<(), DataProblem> {
     for (attribute, count) in [
         (Attribute::Normal, mesh.normals.as_ref().map(Vec::len)),
         (Attribute::Uv, mesh.uvs.as_ref().map(Vec::len)),
+        (Attribute::Color, mesh.colors.as_ref().map(Vec::len)),
     ] {
         if let Some(count) = count
             && count != n
@@ -635,6 +642,7 @@ mod tests {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
             normals: None,
             uvs: None,
+            colors: None,
             triangles: vec![[0, 1, 2], [0, 2, 3]],
         }
     }

@@ -88,6 +88,9 @@ pub struct SurfaceHit {
     pub ns: Vec3,
     pub uv: Vec2,
     pub object: u32,
+    /// The vertex colour there (meshes with vertex colours only), which multiplies the
+    /// material's colour.
+    pub color: Option<Vec3>,
 }
 
 impl Scene {
@@ -124,6 +127,7 @@ impl Scene {
         let h = self.accel.intersect(ray)?;
         let object = self.accel.object_of(&h.prim);
         // Every arm yields a unit geometric normal.
+        let mut color = None;
         let (p, mut ng, ns, uv): (Vec3A, Vec3A, Option<Vec3A>, Vec2) = match h.prim {
             PrimRef::Plane(i) => {
                 let plane = &self.accel.planes[i as usize].0;
@@ -144,6 +148,7 @@ impl Scene {
                     unreachable!("triangles belong to instances")
                 };
                 let (p, ng, ns, uv) = inst.mesh.surface(&hit);
+                color = inst.mesh.color(&hit);
                 match &inst.transform {
                     Some(m) => {
                         let nt = m.1.matrix3.transpose();
@@ -190,6 +195,7 @@ impl Scene {
             ns,
             uv,
             object,
+            color,
         })
     }
 
@@ -239,11 +245,18 @@ impl Scene {
     #[inline]
     pub fn material_at(&self, hit: &SurfaceHit) -> Material {
         let m = self.objects[hit.object as usize].material as usize;
-        let mat = match self.material_textures[m] {
-            None => self.materials[m],
-            Some(t) => {
+        let mat = match (self.material_textures[m], hit.color) {
+            (None, None) => self.materials[m],
+            (Some(t), None) => {
                 let c = self.textures[t as usize].eval(hit.uv, hit.p);
                 self.materials[m].with_color(c)
+            }
+            (t, Some(v)) => {
+                let base = match t {
+                    Some(t) => self.textures[t as usize].eval(hit.uv, hit.p),
+                    None => self.materials[m].color(),
+                };
+                self.materials[m].with_color(base * v)
             }
         };
         match self.material_metallic_roughness[m] {

@@ -61,13 +61,12 @@ fn every_shared_gltf_file_loads_and_renders_finite() {
         assert_finite(&image, file);
         let first = image.get(0, 0);
         let varied = (0..24).any(|y| (0..24).any(|x| image.get(x, y) != first));
-        let furnace = ["Mesh_PrimitiveMode_04.gltf", "cubevc.glb", "testplate.glb"];
+        let furnace = ["Mesh_PrimitiveMode_04.gltf", "testplate.glb"];
         if furnace.contains(&file) {
             // White (the spec's default material: metallic 1, roughness 1) under the white sky
             // that an unlit file gets: a furnace. The image stays under white (the material
             // makes no light) and near it (single-scattering GGX at roughness 1 loses up to a
-            // third at grazing angles, nothing near normal incidence). (cubevc's colours are vertex
-            // colours, COLOR_0, which distray does not read yet: it warns.)
+            // third at grazing angles, nothing near normal incidence).
             let mut sum = 0.0f64;
             for y in 0..24 {
                 for x in 0..24 {
@@ -78,6 +77,18 @@ fn every_shared_gltf_file_loads_and_renders_finite() {
             assert!((0.6..=1.01).contains(&mean), "{file}: mean {mean}");
         } else {
             assert!(varied, "{file}: a uniform image");
+        }
+        if file == "cubevc.glb" {
+            // Its colour is all in COLOR_0 (a white material): the image is not grey.
+            let mut c = [0.0f32; 3];
+            for y in 0..24 {
+                for x in 0..24 {
+                    let p = image.get(x, y);
+                    (0..3).for_each(|k| c[k] += p[k]);
+                }
+            }
+            let spread = (c[0] - c[1]).abs().max((c[1] - c[2]).abs());
+            assert!(spread > 0.05 * c[0].max(c[1]), "{file}: {c:?}");
         }
     }
 }

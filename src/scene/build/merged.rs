@@ -38,6 +38,9 @@ impl MergedMesh {
         if m.uvs.is_some() {
             alloc::try_reserve(d.uvs.get_or_insert_with(Vec::new), v, what)?;
         }
+        if m.colors.is_some() {
+            alloc::try_reserve(d.colors.get_or_insert_with(Vec::new), v, what)?;
+        }
         alloc::try_reserve(&mut d.triangles, t, what)?;
         alloc::try_reserve(&mut self.objects, t, what)?;
         let base = self.data.positions.len() as u32;
@@ -59,6 +62,12 @@ impl MergedMesh {
                 .uvs
                 .get_or_insert_with(Vec::new)
                 .extend_from_slice(uv);
+        }
+        if let Some(c) = &m.colors {
+            self.data
+                .colors
+                .get_or_insert_with(Vec::new)
+                .extend_from_slice(c);
         }
         // A mirroring transform reverses the winding; swap two corners so that the front
         // face stays the one the normal transform (inverse transpose) maps, as for instances.

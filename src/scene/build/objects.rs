@@ -29,7 +29,7 @@ pub(super) struct TopLevel {
     /// The area lights so far; point lights follow.
     pub lights: Vec<Light>,
     /// Single-use meshes, by which of normals and uvs they have (bit 0 normals, bit 1 uvs).
-    pub merged: [MergedMesh; 4],
+    pub merged: [MergedMesh; 8],
     /// Meshes with several users, built once.
     shared: BTreeMap<PathBuf, Arc<Mesh>>,
 }
@@ -328,7 +328,9 @@ impl Builder<'_> {
             });
         } else {
             let data = slot.data.take().expect("single users take their data");
-            let k = data.normals.is_some() as usize + 2 * data.uvs.is_some() as usize;
+            let k = data.normals.is_some() as usize
+                + 2 * data.uvs.is_some() as usize
+                + 4 * data.colors.is_some() as usize;
             top.merged[k]
                 .append(&data, &xf, &item.xf64, &part_objects)
                 .map_err(|e| self.mesh_oom(item.o, path, e))?;
