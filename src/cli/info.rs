@@ -66,8 +66,10 @@ pub fn run(scene: &Path, camera: Option<&Path>, json: bool) -> Result<()> {
         }
     );
     println!(
-        "lights:     {} point, {} area{}",
+        "lights:     {} point, {} spot, {} directional, {} area{}",
         i.point_lights,
+        i.spot_lights,
+        i.directional_lights,
         i.area_lights,
         if i.environment {
             ", constant environment"

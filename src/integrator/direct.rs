@@ -11,10 +11,14 @@ use glam::Vec3;
 /// `o + 1·d`.
 const SHADOW_EPSILON: f32 = 1e-4;
 
-/// True when nothing blocks the segment from `hit` to the light sample.
+/// True when nothing blocks the segment from `hit` to the light sample (for a directional
+/// light, at an infinite distance, the ray from `hit` along `wi` to infinity).
 #[inline]
 pub fn unoccluded(scene: &Scene, hit: &SurfaceHit, ls: &LightSample) -> bool {
     let o = spawn_origin(hit.p, hit.ng, ls.wi);
+    if ls.dist == f32::INFINITY {
+        return !scene.occluded(&Ray::new(o, ls.wi, f32::INFINITY));
+    }
     let target = if ls.delta {
         ls.p
     } else if ls.n.dot(-ls.wi) >= 0.0 {
@@ -42,6 +46,6 @@ pub fn emitted(scene: &Scene, hit: &SurfaceHit, w: Vec3) -> Option<(u32, Rgb)> {
     let li = scene.objects[hit.object as usize].light?;
     match &scene.lights[li as usize] {
         Light::Area(a) => Some((li, a.emitted(hit.ng, w))),
-        Light::Point(_) => None,
+        Light::Point(_) | Light::Spot(_) | Light::Directional(_) => None,
     }
 }

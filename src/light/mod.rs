@@ -1,16 +1,21 @@
-//! Lights: the closed set of point and area lights, plus light selection.
+//! Lights: the closed set of point, spot, directional and area lights, plus light selection.
 //!
 //! Area lights are emissive shapes (quads, spheres, meshes) sampled uniformly by area. Each
 //! light carries a sample count used by the Whitted integrator, which stratifies its samples.
+//! Point, spot and directional lights are delta lights (glTF's `KHR_lights_punctual`).
 pub mod area;
 #[cfg(test)]
 mod area_chi2;
+pub mod directional;
 pub mod distribution;
 pub mod point;
+pub mod spot;
 
 pub use area::{AreaLight, EmitterShape};
+pub use directional::DirectionalLight;
 pub use distribution::Distribution1D;
 pub use point::PointLight;
+pub use spot::SpotLight;
 
 use crate::math::Rgb;
 use glam::{Vec2, Vec3};
@@ -19,6 +24,8 @@ use glam::{Vec2, Vec3};
 pub enum Light {
     Point(PointLight),
     Area(AreaLight),
+    Spot(SpotLight),
+    Directional(DirectionalLight),
 }
 
 /// A sampled light point as seen from a reference point.
@@ -30,8 +37,11 @@ pub struct LightSample {
     pub n: Vec3,
     /// Unit direction from the reference point to `p`.
     pub wi: Vec3,
+    /// The distance to `p`; infinite for a directional light (its `p` is the reference
+    /// point itself), whose shadow ray runs to infinity.
     pub dist: f32,
-    /// Incident radiance (area) or intensity / dist² (point).
+    /// Incident radiance (area), intensity / dist² (point, times the falloff for spot) or
+    /// irradiance (directional).
     pub li: Rgb,
     /// Solid-angle density of this sample; 1 for delta lights.
     pub pdf: f32,
@@ -46,6 +56,8 @@ impl Light {
         match self {
             Light::Point(l) => l.sample(p_ref),
             Light::Area(l) => l.sample(p_ref, u),
+            Light::Spot(l) => l.sample(p_ref),
+            Light::Directional(l) => l.sample(p_ref),
         }
     }
 
@@ -54,13 +66,15 @@ impl Light {
         match self {
             Light::Point(l) => 4.0 * std::f32::consts::PI * l.intensity.element_sum() / 3.0,
             Light::Area(l) => l.power(),
+            Light::Spot(l) => l.power(),
+            Light::Directional(l) => l.power(),
         }
     }
 
     /// Samples per shading point for the Whitted integrator.
     pub fn whitted_samples(&self) -> u32 {
         match self {
-            Light::Point(_) => 1,
+            Light::Point(_) | Light::Spot(_) | Light::Directional(_) => 1,
             Light::Area(l) => l.samples,
         }
     }

@@ -1,7 +1,6 @@
 //! The tile kernel: camera samples for a rectangle of pixels and a range of sample indices.
 use super::film::{PixelSum, Rect, task_spread};
 use super::settings::Settings;
-use crate::geometry::Ray;
 use crate::integrator::{Counters, Integrator, IntegratorKind, Scratch};
 use crate::math::rng::{SampleRng, stratified};
 use crate::scene::{Camera, Scene};
@@ -78,7 +77,14 @@ fn render_tile_at(
                     j
                 };
                 let film = Vec2::new(x as f32, y as f32) + offset;
-                let ray = Ray::new(camera.position, camera.direction(film), f32::INFINITY);
+                // A thin lens draws its lens point next; a pinhole draws nothing more, so
+                // its samples keep their random numbers.
+                let lens = if camera.needs_lens_sample() {
+                    rng.uniform2()
+                } else {
+                    Vec2::ZERO
+                };
+                let ray = camera.ray(film, lens);
                 let mut l = integrator.radiance(scene, ray, &mut rng, scratch, &mut counters);
                 if !l.is_finite() {
                     nan_samples += 1;

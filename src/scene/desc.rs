@@ -30,7 +30,7 @@ pub struct SceneDesc {
     /// The shapes of the scene.
     #[serde(default)]
     pub objects: Vec<Spanned<ObjectDesc>>,
-    /// Point lights (area lights are emissive objects).
+    /// Point, spot and directional lights (area lights are emissive objects).
     #[serde(default)]
     pub lights: Vec<Spanned<LightDesc>>,
     /// Marks a scene with a closed-form image (`distray converge --analytic`); rendering
@@ -301,18 +301,43 @@ pub enum ScaleArg {
 #[serde(rename_all = "lowercase")]
 pub enum LightKind {
     Point,
+    /// A point whose light falls off between two cones (glTF's spot light).
+    Spot,
+    /// Light from infinitely far along one direction (glTF's directional light).
+    Directional,
 }
 
-/// `[[lights]]`.
+impl LightKind {
+    /// The name used in files and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            LightKind::Point => "point",
+            LightKind::Spot => "spot",
+            LightKind::Directional => "directional",
+        }
+    }
+}
+
+/// `[[lights]]`: one flat table whose `type` says which keys apply.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LightDesc {
     #[serde(rename = "type")]
     pub kind: LightKind,
-    /// Read as f64, rounded once in render space.
-    pub position: [f64; 3],
-    /// Radiant intensity in W/sr per channel.
-    pub intensity: [f32; 3],
+    /// Point and spot: read as f64, rounded once in render space.
+    pub position: Option<[f64; 3]>,
+    /// Point and spot: radiant intensity in W/sr per channel (a spot's, on its axis).
+    pub intensity: Option<[f32; 3]>,
+    /// Spot: the axis the light shines along; directional: the direction the light travels.
+    pub direction: Option<[f32; 3]>,
+    /// Spot: a point the axis passes through, instead of `direction` (read as f64).
+    pub look_at: Option<[f64; 3]>,
+    /// Spot: the angle from the axis where the falloff begins, degrees (default 0).
+    pub inner_cone: Option<f32>,
+    /// Spot: the angle from the axis where the falloff ends, degrees (default 45).
+    pub outer_cone: Option<f32>,
+    /// Directional: irradiance on a surface facing the light, W/m² per channel.
+    pub irradiance: Option<[f32; 3]>,
 }
 
 /// Which image axis the field of view spans.
@@ -330,12 +355,26 @@ pub enum FovAxis {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CameraKind {
+    /// A pinhole, or a thin lens when `aperture_radius` > 0.
     #[default]
     Perspective,
+    /// Parallel rays along the viewing direction (glTF's orthographic camera).
+    Orthographic,
+}
+
+impl CameraKind {
+    /// The name used in files and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            CameraKind::Perspective => "perspective",
+            CameraKind::Orthographic => "orthographic",
+        }
+    }
 }
 
 /// A camera file, its points read as f64 (render space's origin is its `position`, so a
-/// camera at 2e7 keeps its fraction).
+/// camera at 2e7 keeps its fraction). The keys of one type only keep their spans, so a key
+/// that does not apply is an error at its line.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraFile {
@@ -344,10 +383,19 @@ pub struct CameraFile {
     pub position: [f64; 3],
     pub look_at: [f64; 3],
     pub up: [f32; 3],
-    /// Full field of view in degrees.
-    pub fov: f32,
-    #[serde(default)]
-    pub fov_axis: FovAxis,
+    /// Perspective (required): full field of view in degrees.
+    pub fov: Option<Spanned<f32>>,
+    /// Perspective: the image axis `fov` spans (default `smaller`).
+    pub fov_axis: Option<Spanned<FovAxis>>,
+    /// Perspective: the thin lens's radius in world units (default 0, a pinhole).
+    pub aperture_radius: Option<Spanned<f32>>,
+    /// Perspective: the distance in focus, along the viewing direction, in world units
+    /// (default: the distance from `position` to `look_at`).
+    pub focus_distance: Option<Spanned<f32>>,
+    /// Orthographic: half the view's width in world units (glTF's `xmag`).
+    pub xmag: Option<Spanned<f32>>,
+    /// Orthographic: half the view's height in world units (glTF's `ymag`).
+    pub ymag: Option<Spanned<f32>>,
 }
 
 impl CameraFile {
@@ -356,18 +404,30 @@ impl CameraFile {
         self.with_points(
             self.position.map(|v| v as f32),
             self.look_at.map(|v| v as f32),
+            1.0,
         )
     }
 
-    /// The camera with `position` and `look_at` replaced.
-    pub fn with_points(&self, position: [f32; 3], look_at: [f32; 3]) -> CameraDesc {
+    /// The camera with `position` and `look_at` replaced and its lengths (aperture radius,
+    /// focus distance, `xmag`, `ymag`) multiplied by `scale` (render space's, a power of two,
+    /// so exactly).
+    pub fn with_points(&self, position: [f32; 3], look_at: [f32; 3], scale: f64) -> CameraDesc {
+        let len =
+            |v: &Option<Spanned<f32>>| v.as_ref().map(|v| (*v.get_ref() as f64 * scale) as f32);
         CameraDesc {
             kind: self.kind,
             position,
             look_at,
             up: self.up,
-            fov: self.fov,
-            fov_axis: self.fov_axis,
+            fov: self.fov.as_ref().map_or(0.0, |f| *f.get_ref()),
+            fov_axis: self
+                .fov_axis
+                .as_ref()
+                .map_or_else(FovAxis::default, |a| *a.get_ref()),
+            aperture_radius: len(&self.aperture_radius).unwrap_or(0.0),
+            focus_distance: len(&self.focus_distance),
+            xmag: len(&self.xmag),
+            ymag: len(&self.ymag),
         }
     }
 }
@@ -381,8 +441,21 @@ pub struct CameraDesc {
     pub position: [f32; 3],
     pub look_at: [f32; 3],
     pub up: [f32; 3],
-    /// Full field of view in degrees.
+    /// Perspective: full field of view in degrees.
+    #[serde(default)]
     pub fov: f32,
     #[serde(default)]
     pub fov_axis: FovAxis,
+    /// Perspective: the thin lens's radius; 0 is a pinhole.
+    #[serde(default)]
+    pub aperture_radius: f32,
+    /// Perspective: the distance in focus (default: the distance to `look_at`).
+    #[serde(default)]
+    pub focus_distance: Option<f32>,
+    /// Orthographic: half the view's width and height; one of them may be left out, and is
+    /// then the other times the image's aspect (square pixels).
+    #[serde(default)]
+    pub xmag: Option<f32>,
+    #[serde(default)]
+    pub ymag: Option<f32>,
 }

@@ -102,6 +102,6 @@ mod tests {
             "[[lights]]\ntype = \"point\"\nposition = [0, 1, 2]\nintensity = [1, 1, 1]\n".into(),
         )
         .unwrap();
-        assert_eq!(p.desc.lights[0].get_ref().position, [0.0, 1.0, 2.0]);
+        assert_eq!(p.desc.lights[0].get_ref().position, Some([0.0, 1.0, 2.0]));
     }
 }

@@ -42,6 +42,8 @@ pub struct SceneInfo {
     /// What this scene does not need and was not built.
     pub left_out: Vec<String>,
     pub point_lights: usize,
+    pub spot_lights: usize,
+    pub directional_lights: usize,
     pub area_lights: usize,
     pub environment: bool,
     pub bvh_build_seconds: f64,

@@ -18,7 +18,6 @@
 //!   bounce spreads uniformly again, so L = ρE/π · (1 + ρ + ρ² + …). With ρ = 0.5, I = π and
 //!   R = 1 that is 1. The path tracer's max_depth D keeps the first D − 1 terms; Whitted keeps
 //!   one (direct light only).
-use crate::geometry::Ray;
 use crate::image::RgbImage;
 use crate::light::{EmitterShape, Light};
 use crate::material::Material;
@@ -200,6 +199,11 @@ pub fn exact_image(
     settings: &Settings,
 ) -> Result<RgbImage, String> {
     let form = ClosedForm::new(scene, case, settings)?;
+    if camera.needs_lens_sample() {
+        return Err(
+            "the closed forms need a pinhole or orthographic camera, not a thin lens".into(),
+        );
+    }
     let n = SUBPIXELS;
     let mut img = RgbImage::new(settings.width, settings.height);
     for y in 0..settings.height {
@@ -210,8 +214,9 @@ pub fn exact_image(
                     x as f32 + ((k % n) as f32 + 0.5) / n as f32,
                     y as f32 + ((k / n) as f32 + 0.5) / n as f32,
                 );
-                let d = camera.direction(f);
-                let hit = scene.intersect(&Ray::new(camera.position, d, f32::INFINITY));
+                let ray = camera.ray(f, Vec2::splat(0.5));
+                let d = Vec3::from(ray.d);
+                let hit = scene.intersect(&ray);
                 sum += form.radiance(hit.as_ref(), d)?;
             }
             let m = sum / (n * n) as f64;

@@ -1,10 +1,13 @@
-//! Lights and the environment: the triangles of an emissive mesh, the point lights (after
-//! the area lights, in listed order) and the constant environment radiance.
+//! Lights and the environment: the triangles of an emissive mesh, the point, spot and
+//! directional lights (after the area lights, in listed order) and the constant environment
+//! radiance.
+use super::keys::foreign_key;
 use super::{Builder, rgb, to_render_space};
-use crate::light::{Distribution1D, EmitterShape, Light, PointLight};
+use crate::geometry::Accel;
+use crate::light::{DirectionalLight, Distribution1D, EmitterShape, Light, PointLight, SpotLight};
 use crate::math::Rgb;
 use crate::mesh::MeshData;
-use crate::scene::desc::{ObjectDesc, read_point};
+use crate::scene::desc::{LightDesc, LightKind, ObjectDesc, read_point};
 use crate::scene::error::SceneError;
 use crate::scene::render_scene::SceneInfo;
 use glam::{Affine3A, DAffine3, DVec3, Vec3, Vec3A};
@@ -53,33 +56,117 @@ impl Builder<'_> {
         Ok(EmitterShape::Triangles { tris, pick })
     }
 
-    /// Appends the scene's point lights to `lights`.
-    pub(super) fn point_lights(
+    /// Appends the scene's `[[lights]]` (point, spot and directional) to `lights`, in listed
+    /// order. A key of another light type is an error at the table's line.
+    pub(super) fn punctual_lights(
         &self,
         lights: &mut Vec<Light>,
         info: &mut SceneInfo,
     ) -> Result<(), SceneError> {
         for l in &self.parsed.desc.lights {
             let ld = l.get_ref();
-            let intensity = rgb(ld.intensity);
-            if !intensity.is_finite()
-                || intensity.min_element() < 0.0
-                || !DVec3::from(ld.position).is_finite()
-            {
-                return Err(self.err(
-                    l,
-                    "a point light needs a finite position and a finite, non-negative intensity",
-                ));
+            let present = [
+                ("position", ld.position.is_some()),
+                ("intensity", ld.intensity.is_some()),
+                ("direction", ld.direction.is_some()),
+                ("look_at", ld.look_at.is_some()),
+                ("inner_cone", ld.inner_cone.is_some()),
+                ("outer_cone", ld.outer_cone.is_some()),
+                ("irradiance", ld.irradiance.is_some()),
+            ];
+            let allowed: &[&str] = match ld.kind {
+                LightKind::Point => &["position", "intensity"],
+                LightKind::Spot => &[
+                    "position",
+                    "intensity",
+                    "direction",
+                    "look_at",
+                    "inner_cone",
+                    "outer_cone",
+                ],
+                LightKind::Directional => &["direction", "irradiance"],
+            };
+            if let Some(key) = foreign_key(&present, allowed) {
+                let kind = ld.kind.name();
+                return Err(self.err(l, format!("a {kind} light takes no `{key}`")));
             }
-            // Irradiance falls as 1/r², so the intensity scales as a length squared.
-            let s2 = self.scale * self.scale;
-            lights.push(Light::Point(PointLight {
-                position: to_render_space(read_point(ld.position), self.origin, self.scale),
-                intensity: rgb(ld.intensity.map(|i| (i as f64 * s2) as f32)),
-            }));
-            info.point_lights += 1;
+            let light = match ld.kind {
+                LightKind::Point => Light::Point(self.point_light(l)?),
+                LightKind::Spot => Light::Spot(self.spot_light(l)?),
+                LightKind::Directional => Light::Directional(self.directional_light(l)?),
+            };
+            match light {
+                Light::Spot(_) => info.spot_lights += 1,
+                Light::Directional(_) => info.directional_lights += 1,
+                _ => info.point_lights += 1,
+            }
+            lights.push(light);
         }
         Ok(())
+    }
+
+    /// The render-space position and intensity of a point or spot light. Irradiance falls
+    /// as 1/r², so the intensity scales as a length squared.
+    fn position_and_intensity(&self, l: &Spanned<LightDesc>) -> Result<(Vec3, Rgb), SceneError> {
+        let ld = l.get_ref();
+        let kind = ld.kind.name();
+        let (Some(position), Some(intensity)) = (ld.position, ld.intensity) else {
+            return Err(self.err(
+                l,
+                format!("a {kind} light needs `position` and `intensity`"),
+            ));
+        };
+        let i = rgb(intensity);
+        if !i.is_finite() || i.min_element() < 0.0 || !DVec3::from(position).is_finite() {
+            return Err(self.err(
+                l,
+                format!(
+                    "a {kind} light needs a finite position and a finite, non-negative intensity"
+                ),
+            ));
+        }
+        let s2 = self.scale * self.scale;
+        Ok((
+            to_render_space(read_point(position), self.origin, self.scale),
+            rgb(intensity.map(|i| (i as f64 * s2) as f32)),
+        ))
+    }
+
+    fn point_light(&self, l: &Spanned<LightDesc>) -> Result<PointLight, SceneError> {
+        let (position, intensity) = self.position_and_intensity(l)?;
+        Ok(PointLight {
+            position,
+            intensity,
+        })
+    }
+
+    /// A spot light; its axis from `direction` or from `look_at` (in f64, before rounding:
+    /// render space only translates and scales, so directions are unchanged).
+    fn spot_light(&self, l: &Spanned<LightDesc>) -> Result<SpotLight, SceneError> {
+        let ld = l.get_ref();
+        let (position, intensity) = self.position_and_intensity(l)?;
+        let direction = match (ld.direction, ld.look_at) {
+            (Some(d), None) => Vec3::from(d),
+            (None, Some(t)) => (read_point(t) - read_point(ld.position.unwrap_or_default()))
+                .normalize_or_zero()
+                .as_vec3(),
+            _ => {
+                return Err(self.err(l, "a spot light needs `direction` or `look_at`, not both"));
+            }
+        };
+        let inner = ld.inner_cone.unwrap_or(0.0).to_radians();
+        let outer = ld.outer_cone.unwrap_or(45.0).to_radians();
+        SpotLight::new(position, direction, intensity, inner, outer).map_err(|m| self.err(l, m))
+    }
+
+    /// A directional light. Its irradiance does not scale into render space: it has no
+    /// distance falloff.
+    fn directional_light(&self, l: &Spanned<LightDesc>) -> Result<DirectionalLight, SceneError> {
+        let ld = l.get_ref();
+        let (Some(direction), Some(irradiance)) = (ld.direction, ld.irradiance) else {
+            return Err(self.err(l, "a directional light needs `direction` and `irradiance`"));
+        };
+        DirectionalLight::new(Vec3::from(direction), rgb(irradiance)).map_err(|m| self.err(l, m))
     }
 
     /// The constant radiance of rays that leave the scene, if it has one.
@@ -93,5 +180,28 @@ impl Builder<'_> {
         }
         info.environment = true;
         Ok(Some(r))
+    }
+}
+
+/// Gives each directional light the radius of a sphere about the scene, for its power (see
+/// [`DirectionalLight::power`]): the sphere about the bounds of the bounded shapes and the
+/// camera (render space's origin), at least 1 (about the camera's distance to its `look_at`
+/// in render space), so an unbounded scene still picks its directional lights.
+pub(super) fn fit_directional_lights(lights: &mut [Light], accel: &Accel) {
+    let b = accel.bounds();
+    let (lo, hi) = (
+        Vec3::from(b.min).min(Vec3::ZERO),
+        Vec3::from(b.max).max(Vec3::ZERO),
+    );
+    let radius = 0.5 * (hi - lo).length();
+    let radius = if radius.is_finite() {
+        radius.max(1.0)
+    } else {
+        1.0
+    };
+    for l in lights {
+        if let Light::Directional(d) = l {
+            d.scene_radius = radius;
+        }
     }
 }

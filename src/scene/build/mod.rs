@@ -18,6 +18,7 @@ use textures::TextureBuilder;
 use toml::Spanned;
 
 mod accel;
+mod camera;
 mod keys;
 mod lights;
 mod materials;
@@ -148,9 +149,8 @@ fn finish_load(
     let origin = read_point(cam.desc.position);
     let look_at = read_point(cam.desc.look_at);
     let scale = render_scale(look_at.distance(origin));
-    let camera: CameraDesc = cam
-        .desc
-        .with_points([0.0; 3], to_render_space(look_at, origin, scale).into());
+    let camera: CameraDesc =
+        camera::render_camera(&cam, to_render_space(look_at, origin, scale).into(), scale)?;
     let mut builder = Builder::new(&parsed, origin, scale, root);
     let scene = builder.build()?;
     let mut files = vec![path.to_path_buf(), camera_path.clone()];
@@ -271,9 +271,10 @@ impl<'a> Builder<'a> {
         let mut top = self.objects(&mut meshes, &palette, &materials, &mut info)?;
         top.add_merged(&mut info)
             .map_err(|e| self.file_err(format!("the scene's single-use meshes: {e}")))?;
-        self.point_lights(&mut top.lights, &mut info)?;
+        self.punctual_lights(&mut top.lights, &mut info)?;
         let environment = self.environment(&mut info)?;
         let accel = self.accel(top.prims, top.planes, &mut info)?;
+        lights::fit_directional_lights(&mut top.lights, &accel);
         self.summarise(&mut info);
         let light_pick = Distribution1D::new(top.lights.iter().map(|l| l.power()));
         Ok(Scene {
