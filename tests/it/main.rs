@@ -5,6 +5,7 @@
 mod common;
 
 mod analytic_scenes;
+mod cameras;
 mod checkpoint;
 mod cli;
 mod confinement;
@@ -24,6 +25,7 @@ mod load;
 mod mesh_loading;
 mod normal_maps;
 mod obj_materials;
+mod punctual_lights;
 mod scaling_model;
 mod scene_errors;
 mod seed_golden;
