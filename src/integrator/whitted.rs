@@ -1,8 +1,8 @@
 //! The Whitted integrator, the original system's kind: at each non-specular hit, direct light
-//! from every point and area light (area lights with their own stratified sample counts);
-//! perfect specular reflection and refraction followed on an explicit stack while a branch's
-//! weight stays above [`MIN_WEIGHT`] and its depth within `max_depth`. No recursion, so a
-//! thousand-bounce mirror corridor needs no call stack.
+//! from every light, point, spot, directional and area (area lights with their own stratified
+//! sample counts); perfect specular reflection and refraction followed on an explicit stack
+//! while a branch's weight stays above [`MIN_WEIGHT`] and its depth within `max_depth`. No
+//! recursion, so a thousand-bounce mirror corridor needs no call stack.
 //!
 //! Rough metal receives direct light only; glossy interreflection needs the path tracer. The
 //! environment is seen by rays that leave the scene, but does not light diffuse surfaces.

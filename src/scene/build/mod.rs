@@ -4,7 +4,8 @@
 //! The build runs in stages, in order, each in its own file: [`meshes`] (which objects use
 //! which file, each loaded once), [`palette`] (the materials and textures objects use),
 //! [`objects`] (one function per shape kind), [`merged`] (single-use meshes baked into one
-//! BVH), [`lights`] (point lights and the environment) and [`accel`] (the top-level BVH).
+//! BVH), [`lights`] (point, spot and directional lights and the environment) and [`accel`]
+//! (the top-level BVH). [`camera`] checks the camera file and puts it in render space.
 use super::desc::{CameraDesc, CameraFile, RenderDesc, SceneDesc, read_point};
 use super::error::SceneError;
 use super::parse::{Parsed, parse_camera, parse_scene, parse_str};
