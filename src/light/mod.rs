@@ -1,19 +1,27 @@
-//! Lights: the closed set of point, spot, directional and area lights, plus light selection.
+//! Lights: the closed set of point, spot, directional and area lights and the environment
+//! map, plus light selection.
 //!
 //! Area lights are emissive shapes (quads, spheres, meshes) sampled uniformly by area. Each
 //! light carries a sample count used by the Whitted integrator, which stratifies its samples.
-//! Point, spot and directional lights are delta lights (glTF's `KHR_lights_punctual`).
+//! Point, spot and directional lights are delta lights (glTF's `KHR_lights_punctual`). An
+//! emitting environment map is a light at infinity ([`EnvLight`]), sampled by its pixels.
 pub mod area;
 #[cfg(test)]
 mod area_chi2;
 pub mod directional;
 pub mod distribution;
+pub mod distribution2d;
+pub mod environment;
+pub mod envmap;
 pub mod point;
 pub mod spot;
 
 pub use area::{AreaLight, EmitterShape};
 pub use directional::DirectionalLight;
 pub use distribution::Distribution1D;
+pub use distribution2d::Distribution2D;
+pub use environment::{EnvLight, Environment};
+pub use envmap::EnvMap;
 pub use point::PointLight;
 pub use spot::SpotLight;
 
@@ -26,19 +34,22 @@ pub enum Light {
     Area(AreaLight),
     Spot(SpotLight),
     Directional(DirectionalLight),
+    /// An emitting environment map.
+    Environment(EnvLight),
 }
 
 /// A sampled light point as seen from a reference point.
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
-    /// The point on the light (its position for point lights).
+    /// The point on the light (its position for point lights; for a light at infinity, whose
+    /// `dist` is infinite, the direction `wi`).
     pub p: Vec3,
     /// The light's unit surface normal at `p` (zero for point lights).
     pub n: Vec3,
     /// Unit direction from the reference point to `p`.
     pub wi: Vec3,
-    /// The distance to `p`; infinite for a directional light (its `p` is the reference
-    /// point itself), whose shadow ray runs to infinity.
+    /// Distance to `p`; infinite for a light at infinity (the environment, a directional
+    /// light, whose `p` is the reference point itself), whose shadow ray has no end.
     pub dist: f32,
     /// Incident radiance (area), intensity / dist² (point, times the falloff for spot) or
     /// irradiance (directional).
@@ -58,6 +69,7 @@ impl Light {
             Light::Area(l) => l.sample(p_ref, u),
             Light::Spot(l) => l.sample(p_ref),
             Light::Directional(l) => l.sample(p_ref),
+            Light::Environment(l) => l.sample(u),
         }
     }
 
@@ -68,6 +80,7 @@ impl Light {
             Light::Area(l) => l.power(),
             Light::Spot(l) => l.power(),
             Light::Directional(l) => l.power(),
+            Light::Environment(l) => l.power,
         }
     }
 
@@ -76,6 +89,7 @@ impl Light {
         match self {
             Light::Point(_) | Light::Spot(_) | Light::Directional(_) => 1,
             Light::Area(l) => l.samples,
+            Light::Environment(l) => l.samples,
         }
     }
 }

@@ -16,7 +16,7 @@ pub struct SceneDesc {
     /// Default render settings; command-line flags override them.
     #[serde(default)]
     pub render: RenderDesc,
-    /// An optional constant environment radiance seen by rays that leave the scene.
+    /// An optional environment seen by rays that leave the scene: a constant radiance or a map.
     pub environment: Option<Spanned<EnvironmentDesc>>,
     /// Named materials, referred to by objects.
     #[serde(default)]
@@ -97,11 +97,18 @@ impl IntegratorKind {
     }
 }
 
-/// `[environment]`.
+/// `[environment]`: exactly one of a constant `radiance` or an equirectangular map `file`
+/// (see `light::envmap`), the map with an optional `rotation` (degrees about world +y),
+/// `scale` (a radiance multiplier, default 1) and Whitted `samples` (default 1).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentDesc {
-    pub radiance: [f32; 3],
+    pub radiance: Option<[f32; 3]>,
+    /// An `.exr` or `.hdr` file, relative to the scene file.
+    pub file: Option<String>,
+    pub rotation: Option<f64>,
+    pub scale: Option<f32>,
+    pub samples: Option<u32>,
 }
 
 /// The material types.
@@ -112,6 +119,8 @@ pub enum MaterialKind {
     Mirror,
     Metal,
     Dielectric,
+    /// The glTF 2.0 metallic-roughness material (`material::Pbr`).
+    Pbr,
 }
 
 /// `[materials.NAME]`: one flat table whose `type` says which keys apply.
@@ -134,6 +143,27 @@ pub struct MaterialDesc {
     pub bump: Option<String>,
     /// Height per unit of UV (image and checker) or of world space (noise); default 1.
     pub bump_strength: Option<f32>,
+    /// `pbr`: the base colour (diffuse albedo, metal F0, transmission tint).
+    pub base_color: Option<ColorDesc>,
+    /// `pbr`: 0 dielectric to 1 metal.
+    pub metallic: Option<f32>,
+    /// `pbr`: the `KHR_materials_specular` factor and colour.
+    pub specular: Option<f32>,
+    pub specular_color: Option<[f32; 3]>,
+    /// `pbr`: the `KHR_materials_transmission` factor.
+    pub transmission: Option<f32>,
+    /// `pbr`: an image texture (linear data) whose G channel multiplies `roughness` and B
+    /// channel `metallic`, as glTF's `metallicRoughnessTexture`.
+    pub metallic_roughness: Option<String>,
+    /// Coverage (glTF's alpha): `"mask"` (a ray goes through where coverage is under
+    /// `alpha_cutoff`) or `"blend"` (through with probability 1 − coverage). Any type.
+    pub alpha_mode: Option<String>,
+    /// Coverage factor in [0, 1] (default 1), times `alpha_map`'s alpha channel if given.
+    pub alpha: Option<f32>,
+    /// The name of an image texture whose alpha channel is the coverage.
+    pub alpha_map: Option<String>,
+    /// `"mask"`'s cutoff (default 0.5).
+    pub alpha_cutoff: Option<f32>,
 }
 
 /// A material colour: an RGB constant, or the name of a texture.
@@ -170,6 +200,9 @@ pub struct TextureDesc {
     pub wrap: Option<String>,
     /// UV repeats (image, checker) or world frequency (turbulence, marble).
     pub scale: Option<f32>,
+    /// Image: a colour in [0, 1] that multiplies every texel (default white), as a glTF
+    /// material's factor multiplies its texture.
+    pub tint: Option<[f32; 3]>,
     /// Checker: the colours of even and odd squares.
     pub even: Option<[f32; 3]>,
     pub odd: Option<[f32; 3]>,
@@ -202,6 +235,8 @@ pub enum ShapeKind {
     Quad,
     Plane,
     Mesh,
+    /// A whole glTF scene (`file`), placed by `transform`: its meshes, materials and lights.
+    Gltf,
 }
 
 impl ShapeKind {
@@ -211,6 +246,7 @@ impl ShapeKind {
             ShapeKind::Quad => "quad",
             ShapeKind::Plane => "plane",
             ShapeKind::Mesh => "mesh",
+            ShapeKind::Gltf => "gltf",
         }
     }
 }

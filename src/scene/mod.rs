@@ -3,6 +3,7 @@
 //!    every error and loads no heavy data;
 //! 2. [`build`]: the render-time [`Scene`], with loaded meshes, acceleration structures and
 //!    lights, containing only what the description uses.
+pub mod alpha;
 pub mod build;
 pub mod camera;
 pub mod desc;
@@ -12,7 +13,7 @@ pub mod render_scene;
 pub mod shading_normal;
 pub mod transform;
 
-pub use build::{LoadedScene, load_scene, load_scene_in};
+pub use build::{LoadedScene, load_scene, load_scene_in, load_scene_with};
 pub use camera::Camera;
 pub use error::SceneError;
 pub use render_scene::{Scene, SurfaceHit};

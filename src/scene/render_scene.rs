@@ -1,9 +1,10 @@
 //! The render-time scene: what the integrators see. It holds only what the description uses.
+use super::alpha::{AlphaCut, MAX_PASSES};
 use super::shading_normal::{self, NormalMod};
 use crate::geometry::{Accel, PrimRef, Ray, Shape};
-use crate::light::{Distribution1D, Light};
+use crate::light::{Distribution1D, Environment, Light};
 use crate::material::Material;
-use crate::math::Rgb;
+use crate::math::offset::spawn_origin;
 use crate::texture::Texture;
 use glam::{Vec2, Vec3, Vec3A};
 
@@ -45,7 +46,8 @@ pub struct SceneInfo {
     pub spot_lights: usize,
     pub directional_lights: usize,
     pub area_lights: usize,
-    pub environment: bool,
+    /// The environment, if any: `constant [r, g, b]` or `map FILE (W×H, rotation, scale)`.
+    pub environment: Option<String>,
     pub bvh_build_seconds: f64,
     pub assets: Vec<String>,
 }
@@ -61,11 +63,19 @@ pub struct Scene {
     pub material_textures: Vec<Option<u32>>,
     /// Per material: what bends its shading normal.
     pub material_normals: Vec<NormalMod>,
+    /// Per material: the texture whose G and B channels multiply a `pbr` material's
+    /// roughness and metallic (glTF's `metallicRoughnessTexture`), if any.
+    pub material_metallic_roughness: Vec<Option<u32>>,
+    /// Per material: its coverage, for alpha-cut surfaces (glTF MASK and BLEND).
+    pub material_alpha: Vec<Option<AlphaCut>>,
+    /// Whether any material has coverage: only then do rays test it.
+    pub has_alpha: bool,
     pub textures: Vec<Texture>,
     pub lights: Vec<Light>,
     /// Chooses a light in proportion to its power (path integrator).
     pub light_pick: Option<Distribution1D>,
-    pub environment: Option<Rgb>,
+    /// What rays that leave the scene see (an emitting map is also in `lights`).
+    pub environment: Option<Environment>,
     pub info: SceneInfo,
 }
 
@@ -86,6 +96,33 @@ impl Scene {
     /// The closest hit along the ray.
     #[inline]
     pub fn intersect(&self, ray: &Ray) -> Option<SurfaceHit> {
+        if !self.has_alpha {
+            return self.intersect_surface(ray);
+        }
+        self.intersect_through(ray)
+    }
+
+    /// [`Scene::intersect`] past alpha-cut surfaces (see [`crate::scene::alpha`]): each one the
+    /// ray goes through restarts it just beyond, with what is left of its extent.
+    fn intersect_through(&self, ray: &Ray) -> Option<SurfaceHit> {
+        let mut ray = *ray;
+        for _ in 0..MAX_PASSES {
+            let hit = self.intersect_surface(&ray)?;
+            let m = self.objects[hit.object as usize].material as usize;
+            match &self.material_alpha[m] {
+                Some(cut) if cut.passes(&self.textures, hit.uv, hit.p, &ray, hit.t) => {
+                    let o = spawn_origin(hit.p, hit.ng, ray.d.into());
+                    ray = Ray::new(o, ray.d, ray.tmax - hit.t);
+                }
+                _ => return Some(hit),
+            }
+        }
+        self.intersect_surface(&ray)
+    }
+
+    /// The closest surface along `ray`, cut-out or not.
+    #[inline]
+    fn intersect_surface(&self, ray: &Ray) -> Option<SurfaceHit> {
         let h = self.accel.intersect(ray)?;
         let object = self.accel.object_of(&h.prim);
         // Every arm yields a unit geometric normal.
@@ -184,6 +221,11 @@ impl Scene {
     /// True when the ray is blocked before `ray.tmax`.
     #[inline(always)]
     pub fn occluded(&self, ray: &Ray) -> bool {
+        if self.has_alpha {
+            // A cut-out surface must be looked at before it blocks: closest hits, passed
+            // through as camera rays pass (only scenes with alpha pay for it).
+            return self.intersect_through(ray).is_some();
+        }
         self.accel.occluded(ray)
     }
 
@@ -193,16 +235,24 @@ impl Scene {
         &self.materials[self.objects[object as usize].material as usize]
     }
 
-    /// The material at a hit (a small `Copy` value), its textured colour filled in.
-    /// Untextured materials are returned as they are: a scene without textures evaluates none.
+    /// The material at a hit (a small `Copy` value), its textured colour (and a `pbr`
+    /// material's textured roughness and metallic) filled in. Untextured materials are
+    /// returned as they are: a scene without textures evaluates none.
     #[inline]
     pub fn material_at(&self, hit: &SurfaceHit) -> Material {
         let m = self.objects[hit.object as usize].material as usize;
-        match self.material_textures[m] {
+        let mat = match self.material_textures[m] {
             None => self.materials[m],
             Some(t) => {
                 let c = self.textures[t as usize].eval(hit.uv, hit.p);
                 self.materials[m].with_color(c)
+            }
+        };
+        match self.material_metallic_roughness[m] {
+            None => mat,
+            Some(t) => {
+                let v = self.textures[t as usize].eval(hit.uv, hit.p);
+                mat.with_metallic_roughness(v.y, v.z)
             }
         }
     }

@@ -4,6 +4,7 @@
 
 mod common;
 
+mod alpha;
 mod analytic_scenes;
 mod cameras;
 mod checkpoint;
@@ -17,6 +18,7 @@ mod faults;
 #[cfg(feature = "fuzzing")]
 mod fuzz_corpus;
 mod geometry;
+mod gltf;
 mod hostile_peer;
 mod image_io;
 mod integrators;
@@ -25,6 +27,7 @@ mod load;
 mod mesh_loading;
 mod normal_maps;
 mod obj_materials;
+mod pbr;
 mod punctual_lights;
 mod scaling_model;
 mod scene_errors;

@@ -1,6 +1,5 @@
-//! Lights and the environment: the triangles of an emissive mesh, the point, spot and
-//! directional lights (after the area lights, in listed order) and the constant environment
-//! radiance.
+//! Lights: the triangles of an emissive mesh and the point, spot and directional lights
+//! (after the area lights, in listed order). The environment is built in `environment.rs`.
 use super::keys::foreign_key;
 use super::{Builder, rgb, to_render_space};
 use crate::geometry::Accel;
@@ -167,19 +166,6 @@ impl Builder<'_> {
             return Err(self.err(l, "a directional light needs `direction` and `irradiance`"));
         };
         DirectionalLight::new(Vec3::from(direction), rgb(irradiance)).map_err(|m| self.err(l, m))
-    }
-
-    /// The constant radiance of rays that leave the scene, if it has one.
-    pub(super) fn environment(&self, info: &mut SceneInfo) -> Result<Option<Rgb>, SceneError> {
-        let Some(e) = &self.parsed.desc.environment else {
-            return Ok(None);
-        };
-        let r = rgb(e.get_ref().radiance);
-        if !r.is_finite() || r.min_element() < 0.0 {
-            return Err(self.err(e, "environment radiance must be finite and non-negative"));
-        }
-        info.environment = true;
-        Ok(Some(r))
     }
 }
 
