@@ -224,10 +224,7 @@ impl Ctx<'_> {
         }
         // A transmissive surface is seen from both sides whatever `doubleSided` says (light
         // must leave the glass it entered).
-        t.insert(
-            "two_sided".into(),
-            (m.double_sided || m.transmission > 0.0).into(),
-        );
+        t.insert("two_sided".into(), (m.double_sided || m.transmission > 0.0).into());
         match m.alpha {
             Alpha::Opaque => {}
             Alpha::Mask(_) | Alpha::Blend => {
