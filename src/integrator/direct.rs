@@ -46,6 +46,6 @@ pub fn emitted(scene: &Scene, hit: &SurfaceHit, w: Vec3) -> Option<(u32, Rgb)> {
     let li = scene.objects[hit.object as usize].light?;
     match &scene.lights[li as usize] {
         Light::Area(a) => Some((li, a.emitted(hit.ng, w))),
-        Light::Point(_) | Light::Environment(_) => None,
+        Light::Point(_) | Light::Spot(_) | Light::Directional(_) | Light::Environment(_) => None,
     }
 }

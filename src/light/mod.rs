@@ -1,24 +1,29 @@
-//! Lights: the closed set of point and area lights and the environment map, plus light
-//! selection.
+//! Lights: the closed set of point, spot, directional and area lights and the environment
+//! map, plus light selection.
 //!
 //! Area lights are emissive shapes (quads, spheres, meshes) sampled uniformly by area. Each
 //! light carries a sample count used by the Whitted integrator, which stratifies its samples.
-//! An emitting environment map is a light at infinity ([`EnvLight`]), sampled by its pixels.
+//! Point, spot and directional lights are delta lights (glTF's `KHR_lights_punctual`). An
+//! emitting environment map is a light at infinity ([`EnvLight`]), sampled by its pixels.
 pub mod area;
 #[cfg(test)]
 mod area_chi2;
+pub mod directional;
 pub mod distribution;
 pub mod distribution2d;
 pub mod environment;
 pub mod envmap;
 pub mod point;
+pub mod spot;
 
 pub use area::{AreaLight, EmitterShape};
+pub use directional::DirectionalLight;
 pub use distribution::Distribution1D;
 pub use distribution2d::Distribution2D;
 pub use environment::{EnvLight, Environment};
 pub use envmap::EnvMap;
 pub use point::PointLight;
+pub use spot::SpotLight;
 
 use crate::math::Rgb;
 use glam::{Vec2, Vec3};
@@ -27,6 +32,8 @@ use glam::{Vec2, Vec3};
 pub enum Light {
     Point(PointLight),
     Area(AreaLight),
+    Spot(SpotLight),
+    Directional(DirectionalLight),
     /// An emitting environment map.
     Environment(EnvLight),
 }
@@ -41,9 +48,11 @@ pub struct LightSample {
     pub n: Vec3,
     /// Unit direction from the reference point to `p`.
     pub wi: Vec3,
-    /// Distance to `p`; infinite for the environment, whose shadow ray has no end.
+    /// Distance to `p`; infinite for a light at infinity (the environment, a directional
+    /// light, whose `p` is the reference point itself), whose shadow ray has no end.
     pub dist: f32,
-    /// Incident radiance (area) or intensity / dist² (point).
+    /// Incident radiance (area), intensity / dist² (point, times the falloff for spot) or
+    /// irradiance (directional).
     pub li: Rgb,
     /// Solid-angle density of this sample; 1 for delta lights.
     pub pdf: f32,
@@ -58,6 +67,8 @@ impl Light {
         match self {
             Light::Point(l) => l.sample(p_ref),
             Light::Area(l) => l.sample(p_ref, u),
+            Light::Spot(l) => l.sample(p_ref),
+            Light::Directional(l) => l.sample(p_ref),
             Light::Environment(l) => l.sample(u),
         }
     }
@@ -67,6 +78,8 @@ impl Light {
         match self {
             Light::Point(l) => 4.0 * std::f32::consts::PI * l.intensity.element_sum() / 3.0,
             Light::Area(l) => l.power(),
+            Light::Spot(l) => l.power(),
+            Light::Directional(l) => l.power(),
             Light::Environment(l) => l.power,
         }
     }
@@ -74,7 +87,7 @@ impl Light {
     /// Samples per shading point for the Whitted integrator.
     pub fn whitted_samples(&self) -> u32 {
         match self {
-            Light::Point(_) => 1,
+            Light::Point(_) | Light::Spot(_) | Light::Directional(_) => 1,
             Light::Area(l) => l.samples,
             Light::Environment(l) => l.samples,
         }

@@ -43,6 +43,8 @@ pub struct SceneInfo {
     /// What this scene does not need and was not built.
     pub left_out: Vec<String>,
     pub point_lights: usize,
+    pub spot_lights: usize,
+    pub directional_lights: usize,
     pub area_lights: usize,
     /// The environment, if any: `constant [r, g, b]` or `map FILE (W×H, rotation, scale)`.
     pub environment: Option<String>,

@@ -6,6 +6,7 @@ mod common;
 
 mod alpha;
 mod analytic_scenes;
+mod cameras;
 mod checkpoint;
 mod cli;
 mod confinement;
@@ -27,6 +28,7 @@ mod mesh_loading;
 mod normal_maps;
 mod obj_materials;
 mod pbr;
+mod punctual_lights;
 mod scaling_model;
 mod scene_errors;
 mod seed_golden;

@@ -4,8 +4,10 @@
 //! The build runs in stages, in order, each in its own file: [`meshes`] (which objects use
 //! which file, each loaded once), [`palette`] (the materials and textures objects use),
 //! [`objects`] (one function per shape kind), [`merged`] (single-use meshes baked into one
-//! BVH), [`lights`] (point lights), [`environment`] (a constant or a map) and [`accel`] (the
-//! top-level BVH), after which an emitting map joins the lights (its power needs the bounds).
+//! BVH), [`lights`] (point, spot and directional lights), [`environment`] (a constant or a
+//! map) and [`accel`] (the top-level BVH), after which an emitting map joins the lights (its
+//! power needs the bounds), as the directional lights' powers do. [`camera`] checks the camera
+//! file and puts it in render space.
 use super::desc::{CameraDesc, CameraFile, RenderDesc, SceneDesc, read_point};
 use super::error::SceneError;
 use super::parse::{Parsed, parse_camera, parse_scene, parse_str};
@@ -21,6 +23,7 @@ use toml::Spanned;
 
 mod accel;
 mod alpha;
+mod camera;
 mod environment;
 mod gltf_file;
 mod gltf_objects;
@@ -187,9 +190,8 @@ fn finish_load(
     let origin = read_point(cam.desc.position);
     let look_at = read_point(cam.desc.look_at);
     let scale = render_scale(look_at.distance(origin));
-    let camera: CameraDesc = cam
-        .desc
-        .with_points([0.0; 3], to_render_space(look_at, origin, scale).into());
+    let camera: CameraDesc =
+        camera::render_camera(&cam, to_render_space(look_at, origin, scale).into(), scale)?;
     let mut builder = Builder::new(&parsed, origin, scale, root);
     builder.assets.extend(expanded.assets);
     builder.warnings.extend(expanded.warnings);
@@ -317,9 +319,10 @@ impl<'a> Builder<'a> {
         let mut top = self.objects(&mut meshes, &palette, &materials, &mut info)?;
         top.add_merged(&mut info)
             .map_err(|e| self.file_err(format!("the scene's single-use meshes: {e}")))?;
-        self.point_lights(&mut top.lights, &mut info)?;
+        self.punctual_lights(&mut top.lights, &mut info)?;
         let mut environment = self.environment(&mut info)?;
         let accel = self.accel(top.prims, top.planes, &mut info)?;
+        lights::fit_directional_lights(&mut top.lights, &accel);
         self.environment_light(&mut environment, &accel, &mut top.lights);
         self.summarise(&mut info);
         let light_pick = Distribution1D::new(top.lights.iter().map(|l| l.power()));
