@@ -404,3 +404,76 @@ fn under_a_root_a_gltf_uri_may_not_leave_it() {
     // Without a root the same file loads.
     load_scene(&p, None).unwrap();
 }
+
+#[test]
+fn spot_and_directional_lights_and_an_orthographic_camera_come_from_the_file() {
+    // A spot at (0, 0, 2) shining down −z (a node's −z), and a sun shining along −y (the node
+    // rotated −90° about x), each of 683 units: 1 W/sr and 1 W/m² (683 lm/W).
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let text = triangle_gltf(|d| {
+        d["extensionsUsed"] = serde_json::json!(["KHR_lights_punctual"]);
+        d["extensions"] = serde_json::json!({"KHR_lights_punctual": {"lights": [
+            {"type": "spot", "intensity": 683.0, "color": [1.0, 0.5, 0.25],
+             "spot": {"innerConeAngle": 0.25, "outerConeAngle": 0.5}},
+            {"type": "directional", "intensity": 1366.0}
+        ]}});
+        d["cameras"] = serde_json::json!([{"type": "orthographic",
+            "orthographic": {"xmag": 2.0, "ymag": 1.0, "znear": 0.01, "zfar": 100.0}}]);
+        d["scenes"][0]["nodes"] = serde_json::json!([0, 1, 2, 3]);
+        d["nodes"] = serde_json::json!([
+            {"mesh": 0},
+            {"translation": [0.0, 0.0, 2.0], "extensions": {"KHR_lights_punctual": {"light": 0}}},
+            {"rotation": [-s, 0.0, 0.0, s], "extensions": {"KHR_lights_punctual": {"light": 1}}},
+            {"name": "eye", "camera": 0, "translation": [0.3, 0.3, 5.0]}
+        ]);
+    });
+    let d = TempDir::new("gltf-lights");
+    let p = d.write("lit.gltf", text.as_bytes());
+    let loaded = load_scene(&p, None).unwrap();
+    assert!(
+        loaded.warnings.iter().all(|w| !w.contains("white sky")),
+        "{:?}",
+        loaded.warnings
+    );
+    let scale = loaded.scale as f32;
+    let (mut spots, mut suns) = (0, 0);
+    for l in &loaded.scene.lights {
+        match l {
+            distray::light::Light::Spot(sp) => {
+                spots += 1;
+                // Intensity scales as a length squared into render space.
+                let want = glam::Vec3::new(1.0, 0.5, 0.25) * scale * scale;
+                assert!(
+                    (sp.intensity - want).length() < 1e-5 * want.length(),
+                    "{:?}",
+                    sp.intensity
+                );
+                assert!((sp.direction - glam::Vec3::NEG_Z).length() < 1e-6);
+            }
+            distray::light::Light::Directional(sun) => {
+                suns += 1;
+                assert!((sun.irradiance - glam::Vec3::splat(2.0)).length() < 1e-5);
+                assert!(
+                    (sun.direction - glam::Vec3::NEG_Y).length() < 1e-6,
+                    "{:?}",
+                    sun.direction
+                );
+            }
+            _ => {}
+        }
+    }
+    assert_eq!((spots, suns), (1, 1));
+    // The orthographic camera: its kind, its half-height in render space, and the default
+    // size from xmag / ymag.
+    assert_eq!(
+        loaded.camera.kind,
+        distray::scene::desc::CameraKind::Orthographic
+    );
+    assert_eq!(loaded.camera.ymag, Some(scale));
+    assert_eq!(
+        (loaded.defaults.width, loaded.defaults.height),
+        (Some(1024), Some(512))
+    );
+    let film = render_loaded(&loaded, 16, 2);
+    assert_finite(&film.image(2).unwrap(), "lit.gltf");
+}

@@ -127,13 +127,15 @@ fn own(
         })?),
         None => g.cameras.first(),
     };
-    let (position, forward, up, fov, aspect) = match chosen {
+    let (position, forward, up, lens, aspect) = match chosen {
         Some(c) => {
-            let Projection::Perspective { yfov, aspect } = c.projection else {
-                return Err(format!(
-                    "node `{}`: orthographic glTF cameras are not supported yet; pass --camera",
-                    c.node
-                ));
+            let (lens, aspect) = match c.projection {
+                Projection::Perspective { yfov, aspect } => {
+                    (Lens::Fov((yfov as f64).to_degrees()), aspect)
+                }
+                Projection::Orthographic { xmag, ymag } => {
+                    (Lens::Ortho(xmag as f64, ymag as f64), Some(xmag / ymag))
+                }
             };
             let forward = c.world.transform_vector3(DVec3::NEG_Z).normalize_or_zero();
             let up = c.world.transform_vector3(DVec3::Y).normalize_or_zero();
@@ -143,13 +145,7 @@ fn own(
                     c.node
                 ));
             }
-            (
-                c.world.translation,
-                forward,
-                up,
-                (yfov as f64).to_degrees(),
-                aspect,
-            )
+            (c.world.translation, forward, up, lens, aspect)
         }
         None => {
             let (lo, hi) = g
@@ -163,7 +159,13 @@ fn own(
                 g.path.display()
             ));
             let from = DVec3::from(FRAMING_DIRECTION).normalize();
-            (centre + from * distance, -from, DVec3::Y, FRAMING_FOV, None)
+            (
+                centre + from * distance,
+                -from,
+                DVec3::Y,
+                Lens::Fov(FRAMING_FOV),
+                None,
+            )
         }
     };
     // The look-at point at the scene's distance, so that render space is scaled to it.
@@ -181,12 +183,29 @@ fn own(
     t.insert("position".into(), arr(position));
     t.insert("look_at".into(), arr(look_at));
     t.insert("up".into(), arr(up));
-    t.insert("fov".into(), toml::Value::Float(fov));
-    t.insert("fov_axis".into(), "y".into());
+    match lens {
+        Lens::Fov(fov) => {
+            t.insert("fov".into(), toml::Value::Float(fov));
+            t.insert("fov_axis".into(), "y".into());
+        }
+        Lens::Ortho(xmag, ymag) => {
+            t.insert("type".into(), "orthographic".into());
+            t.insert("xmag".into(), toml::Value::Float(xmag));
+            t.insert("ymag".into(), toml::Value::Float(ymag));
+        }
+    }
     let text = toml::to_string(&t).map_err(|e| format!("the glTF camera: {e}"))?;
     let parsed: Parsed<CameraFile> =
         parse_str(&g.path, text).map_err(|e| format!("the glTF camera: {e}"))?;
     Ok((parsed, aspect))
+}
+
+/// A glTF camera's projection as a camera file gives it.
+enum Lens {
+    /// The vertical field of view, degrees.
+    Fov(f64),
+    /// Half the view's width and height.
+    Ortho(f64, f64),
 }
 
 /// `a, b, c`, or `none`.

@@ -374,13 +374,34 @@ impl Ctx<'_> {
                         .map(|v| toml::Value::Float(v as f64 / LUMENS_PER_WATT));
                     t.insert("intensity".into(), toml::Value::Array(i.to_vec()));
                 }
-                LightKind::Spot { .. } | LightKind::Directional => {
-                    self.out.warnings.push(format!(
-                        "{}: node `{}`: spot and directional lights are not rendered yet; skipped",
-                        self.g.path.display(),
-                        l.node
-                    ));
-                    continue;
+                LightKind::Spot { inner, outer } => {
+                    t.insert("type".into(), "spot".into());
+                    let p = world.translation;
+                    t.insert(
+                        "position".into(),
+                        toml::Value::Array([p.x, p.y, p.z].map(toml::Value::Float).to_vec()),
+                    );
+                    t.insert("direction".into(), axis(&world)?);
+                    let i = l
+                        .value
+                        .map(|v| toml::Value::Float(v as f64 / LUMENS_PER_WATT));
+                    t.insert("intensity".into(), toml::Value::Array(i.to_vec()));
+                    t.insert(
+                        "inner_cone".into(),
+                        toml::Value::Float((inner as f64).to_degrees()),
+                    );
+                    t.insert(
+                        "outer_cone".into(),
+                        toml::Value::Float((outer as f64).to_degrees()),
+                    );
+                }
+                LightKind::Directional => {
+                    t.insert("type".into(), "directional".into());
+                    t.insert("direction".into(), axis(&world)?);
+                    let e = l
+                        .value
+                        .map(|v| toml::Value::Float(v as f64 / LUMENS_PER_WATT));
+                    t.insert("irradiance".into(), toml::Value::Array(e.to_vec()));
                 }
             }
             let ld = LightDesc::deserialize(toml::Value::Table(t))
@@ -390,6 +411,19 @@ impl Ctx<'_> {
         }
         Ok(())
     }
+}
+
+/// The direction a light node shines along (its −z), as a scene-file array.
+fn axis(world: &DAffine3) -> Result<toml::Value, String> {
+    let d = world
+        .transform_vector3(glam::DVec3::NEG_Z)
+        .normalize_or_zero();
+    if d == glam::DVec3::ZERO {
+        return Err("a light node's transform is degenerate (it has no direction)".into());
+    }
+    Ok(toml::Value::Array(
+        d.to_array().map(toml::Value::Float).to_vec(),
+    ))
 }
 
 /// A transform as the row-major 4×4 of `TransformOp::Matrix`.
