@@ -223,6 +223,17 @@ fn a_distributed_gltf_render_gives_the_local_bytes() {
         1,
     );
     assert_same_bytes("--camera-node", &local, &[("TCP", named)]);
+    #[cfg(feature = "mpi")]
+    {
+        let mpi = d.join("mpi.exr");
+        mpi_render_ok(
+            3,
+            "scenes/cornell.gltf",
+            &mpi,
+            &[&args[..], &["--camera-node", "camera"]].concat(),
+        );
+        assert_same_bytes("cornell.gltf", &local, &[("mpirun -np 3", mpi)]);
+    }
 }
 
 /// A minimal glTF (one triangle, positions in a data URI) with `edit` applied to its JSON.
