@@ -42,6 +42,9 @@ ensure_apt
 log "scene assets: scripts/gen_assets.py --check (regenerated, compared with the committed ones)"
 python3 scripts/gen_assets.py --check >/dev/null || python3 scripts/gen_assets.py --check
 
+log "glTF Cornell box: scripts/gen_cornell_gltf.py --check (regenerated from the OBJ meshes, compared)"
+python3 scripts/gen_cornell_gltf.py --check
+
 log "README layout: scripts/gen_layout.py --check (regenerated from the modules' docs)"
 python3 scripts/gen_layout.py --check
 
