@@ -34,7 +34,7 @@ pub enum ImageSource {
 /// Reads the document at `path` (its bytes already read) and its buffers.
 pub fn read(path: &Path, bytes: &[u8], root: Option<&Root>) -> Result<Source, GltfError> {
     let whole = |m: String| GltfError::at(path, "", m);
-    let gltf = ::gltf::Gltf::from_slice(bytes).map_err(|e| match e {
+    let error = |e: ::gltf::Error| match e {
         ::gltf::Error::Validation(list) => {
             let (p, what) = &list[0];
             let more = match list.len() {
@@ -54,7 +54,17 @@ pub fn read(path: &Path, bytes: &[u8], root: Option<&Root>) -> Result<Source, Gl
             j.column()
         )),
         other => whole(other.to_string()),
-    })?;
+    };
+    // Parsed first and validated after distray's own check: the crate's validation indexes a
+    // POSITION accessor before it checks the index (a panic on a file whose accessor is
+    // missing, found by the fuzzer).
+    let raw = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(error)?;
+    let json = raw.document.into_json();
+    positions_exist(path, &json)?;
+    let gltf = ::gltf::Gltf {
+        document: ::gltf::Document::from_json(json).map_err(error)?,
+        blob: raw.blob,
+    };
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut buffers = Vec::new();
     let mut files = Vec::new();
@@ -160,6 +170,26 @@ impl Source {
             )),
         }
     }
+}
+
+/// Every primitive's POSITION names an accessor that exists.
+fn positions_exist(path: &Path, json: &::gltf::json::Root) -> Result<(), GltfError> {
+    use ::gltf::json::mesh::Semantic;
+    use ::gltf::json::validation::Checked;
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            if let Some(i) = prim.attributes.get(&Checked::Valid(Semantic::Positions))
+                && i.value() >= json.accessors.len()
+            {
+                return Err(GltfError::at(
+                    path,
+                    format!("/meshes/{m}/primitives/{p}/attributes/POSITION"),
+                    validation(&::gltf::json::validation::Error::IndexOutOfBounds),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// What a validation error means, in words.

@@ -307,6 +307,11 @@ fn bad_gltf_files_are_refused_naming_the_file_and_the_json_location() {
             "/meshes/0/primitives/0/attributes/POSITION (/accessors/0): 30 elements",
         ),
         (
+            "a POSITION accessor that does not exist",
+            triangle_gltf(|d| d["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 9.into()),
+            "/meshes/0/primitives/0/attributes/POSITION: index out of range",
+        ),
+        (
             "a node cycle",
             triangle_gltf(|d| {
                 d["nodes"] = serde_json::json!([{"mesh": 0, "children": [1]}, {"children": [0]}])
