@@ -58,6 +58,25 @@ pub fn read(path: &Path, bytes: &[u8], root: Option<&Root>) -> Result<Source, Gl
     // Parsed first and validated after distray's own check: the crate's validation indexes a
     // POSITION accessor before it checks the index (a panic on a file whose accessor is
     // missing, found by the fuzzer).
+    // The crate subtracts the header's size from the GLB's declared length unchecked.
+    if bytes.starts_with(b"glTF") {
+        let declared = bytes
+            .get(8..12)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        match declared {
+            Some(n) if n >= 12 => {}
+            Some(n) => {
+                return Err(whole(format!(
+                    "not a valid .glb container: its header declares {n} bytes, fewer than the 12-byte header"
+                )));
+            }
+            None => {
+                return Err(whole(
+                    "not a valid .glb container: the header is truncated".into(),
+                ));
+            }
+        }
+    }
     let raw = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(error)?;
     let json = raw.document.into_json();
     positions_exist(path, &json)?;

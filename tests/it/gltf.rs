@@ -379,6 +379,15 @@ fn bad_gltf_files_are_refused_naming_the_file_and_the_json_location() {
     let p = d.write("box.glb", &glb[..glb.len() / 2]);
     let e = load_scene(&p, None).err().unwrap().to_string();
     assert!(e.contains("box.glb") && e.contains(".glb"), "{e}");
+    // A GLB header declaring fewer bytes than itself.
+    let mut short = glb.clone();
+    short[8..12].copy_from_slice(&0u32.to_le_bytes());
+    let p = d.write("short.glb", &short);
+    let e = load_scene(&p, None).err().unwrap().to_string();
+    assert!(
+        e.contains("short.glb") && e.contains("fewer than the 12-byte header"),
+        "{e}"
+    );
     // A NaN or huge position is repaired with a counted warning: its triangle is skipped.
     let mut positions = vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0];
     for bad in [f32::NAN, 1e30] {
