@@ -49,6 +49,12 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
         // A job's SIGUSR1 or SIGTERM is for the server (rank 0) to checkpoint; a worker
         // must outlive it until told to quit.
         let _ = super::job::interrupt_flag();
+        let binding = launch::fit_binding(mpi.node_cpus(), mpi.workers_here());
+        if mpi.first_worker_here()
+            && let Some(note) = launch::binding_note(&binding, mpi.rank(), mpi.workers_here())
+        {
+            eprintln!("distray: {note}");
+        }
         let threads = threads.unwrap_or_else(|| launch::default_threads(mpi.workers_here()));
         let mut link = mpi.link();
         let (tx, rx) = std::sync::mpsc::channel();

@@ -18,6 +18,7 @@ use super::protocol::{Kind, Message};
 use super::transport::{
     PeerId, Peers, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
 };
+use crate::os::affinity::{self, CpuMask};
 use crate::os::host;
 use mpi::Threading;
 use mpi::environment::Universe;
@@ -44,6 +45,10 @@ pub struct Mpi {
     world: SimpleCommunicator,
     /// Worker ranks on this node (rank 0 does not count: it only serves).
     workers_here: usize,
+    /// The CPUs this node's ranks are bound to, together (`None` when the OS does not say).
+    node_cpus: Option<CpuMask>,
+    /// Whether this is the lowest-numbered worker rank on its node (the one that speaks for it).
+    first_worker_here: bool,
 }
 
 impl Mpi {
@@ -80,10 +85,28 @@ impl Mpi {
             mpi::collective::SystemOperation::sum(),
         );
         let workers_here = (node.size() - roots).max(1) as usize;
+        // The union of the node's ranks' CPU sets; empty when some rank could not read its own.
+        let own = affinity::current();
+        let mut union = [0u64; affinity::WORDS];
+        node.all_reduce_into(
+            &own.unwrap_or_default()[..],
+            &mut union[..],
+            mpi::collective::SystemOperation::bitwise_or(),
+        );
+        let mut missing = 0i32;
+        node.all_reduce_into(
+            &i32::from(own.is_none()),
+            &mut missing,
+            mpi::collective::SystemOperation::sum(),
+        );
+        // Node ranks follow world ranks, so rank 0 (when here) is local rank 0.
+        let first_worker = if roots > 0 { 1 } else { 0 };
         Ok(Mpi {
             _universe: universe,
             world,
             workers_here,
+            node_cpus: (missing == 0 && affinity::count(&union) > 0).then_some(union),
+            first_worker_here: node.rank() == first_worker,
         })
     }
 
@@ -97,6 +120,14 @@ impl Mpi {
 
     pub fn workers_here(&self) -> usize {
         self.workers_here
+    }
+
+    pub fn node_cpus(&self) -> Option<CpuMask> {
+        self.node_cpus
+    }
+
+    pub fn first_worker_here(&self) -> bool {
+        self.first_worker_here
     }
 
     /// Ends every rank of the job now.

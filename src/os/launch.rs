@@ -41,3 +41,57 @@ pub fn default_threads(workers_here: usize) -> usize {
 pub fn all_cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
+
+/// What [`fit_binding`] did.
+#[derive(Debug, PartialEq)]
+pub enum Binding {
+    /// The rank's CPUs were its share of the node already (or the OS does not say).
+    Kept,
+    /// The launcher bound the rank to `from` CPUs; it now runs on the node's `to`.
+    Widened { from: usize, to: usize },
+    /// Widening was needed but the OS refused it.
+    Refused {
+        from: usize,
+        share: usize,
+        why: String,
+    },
+}
+
+/// Widens a worker rank's CPU binding to its node's when the launcher left it fewer CPUs
+/// than its fair share of them (`node`: the CPUs the node's ranks are bound to together;
+/// `workers_here`: the worker ranks sharing them). Call it before starting render threads,
+/// which inherit the binding.
+pub fn fit_binding(node: Option<super::affinity::CpuMask>, workers_here: usize) -> Binding {
+    use super::affinity;
+    let (Some(node), Some(own)) = (node, affinity::current()) else {
+        return Binding::Kept;
+    };
+    let from = affinity::count(&own);
+    let Some(share) = affinity::plan(from, affinity::count(&node), workers_here) else {
+        return Binding::Kept;
+    };
+    match affinity::widen_to(&node) {
+        Ok(()) => Binding::Widened {
+            from,
+            to: affinity::count(&node),
+        },
+        Err(why) => Binding::Refused { from, share, why },
+    }
+}
+
+/// What to tell the user about a [`Binding`], or `None` when there is nothing to say.
+pub fn binding_note(b: &Binding, rank: i32, workers_here: usize) -> Option<String> {
+    const HOW: &str = "to choose the binding yourself, pass `--bind-to none` to mpirun or \
+                       `--cpus-per-task=N` to srun";
+    match b {
+        Binding::Kept => None,
+        Binding::Widened { from, to } => Some(format!(
+            "rank {rank}: the launcher bound this rank to {from} CPU(s) of the {to} its node's \
+             {workers_here} worker rank(s) share; it now runs on all {to}. To avoid this note, {HOW}"
+        )),
+        Binding::Refused { from, share, why } => Some(format!(
+            "rank {rank}: the launcher bound this rank to {from} CPU(s), fewer than its share \
+             of {share}, and widening it failed ({why}): it renders on {from}. To fix it, {HOW}"
+        )),
+    }
+}

@@ -4,11 +4,13 @@
 //!
 //! - [`root`] confines every file a TCP render reads to a folder, symlinks followed;
 //! - [`host`] reads CPU clocks, the host name and peak memory;
+//! - [`affinity`] reads and widens the CPUs a launcher bound the process to;
 //! - [`launch`] tells a plain start from an MPI launcher's and picks thread counts;
 //! - [`atomic`] writes a file so that a crash never leaves it half written;
 //! - [`alloc`] allocates the buffers whose size the user picks, with an error when memory is short.
 //!
 //! It imports nothing else of distray.
+pub mod affinity;
 pub mod alloc;
 pub mod atomic;
 pub mod host;

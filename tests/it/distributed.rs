@@ -273,6 +273,44 @@ fn an_mpi_rank_whose_files_differ_is_refused_and_the_render_goes_on() {
     );
 }
 
+/// `mpirun -np 2` on a workstation: Open MPI binds its two ranks to one core each, so the one
+/// worker would render on one core while rank 0 idles on the other. The worker widens its
+/// binding to the node's cores, says so, and renders on all of them.
+#[cfg(feature = "mpi")]
+#[test]
+fn mpirun_np_2_renders_on_every_core_despite_a_one_core_binding() {
+    let d = temp_dir("mpibind");
+    let out = d.join("b.exr");
+    let stats = d.join("b.json");
+    // Bind to cores explicitly: what Open MPI does by default for two ranks.
+    let env = [("OMPI_MCA_hwloc_base_binding_policy", "core")];
+    let o = mpi_render_small(2, &out, &["--stats", stats.to_str().unwrap()], &env);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let cores = std::thread::available_parallelism().unwrap().get();
+    let workers = json["workers"].as_array().unwrap();
+    assert_eq!(workers.len(), 1);
+    assert_eq!(workers[0]["threads"], cores, "{json}\n{err}");
+    if cores > 1 {
+        assert!(
+            err.contains("rank 1: the launcher bound this rank to 1 CPU(s)")
+                && err.contains(&format!("it now runs on all {cores}"))
+                && err.contains("--bind-to none"),
+            "{err}"
+        );
+    }
+    // Unbound, nothing is said.
+    let env = [("OMPI_MCA_hwloc_base_binding_policy", "none")];
+    let o = mpi_render_small(2, &out, &[], &env);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && !err.contains("launcher bound"),
+        "{err}"
+    );
+}
+
 #[cfg(feature = "mpi")]
 #[test]
 fn mpi_stats_name_the_transport_ranks_and_workers() {
