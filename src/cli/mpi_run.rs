@@ -16,7 +16,8 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
     use super::job::Job;
     use crate::dist::mpi::Mpi;
     use crate::dist::transport::Peers;
-    use crate::dist::{FromDisk, Message, WorkerError, run_worker, serve};
+    use crate::dist::worker::SceneSource;
+    use crate::dist::{FromCopies, FromDisk, Message, WorkerError, bundle, run_worker, serve};
     use crate::os::launch;
 
     let mpi = Mpi::init().map_err(anyhow::Error::msg)?;
@@ -29,6 +30,19 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
                 let _ = server.send(r, &Message::Quit);
             }
         };
+        // The scene's files, read here once, reach every rank by broadcast (an empty bundle
+        // when the job cannot start or a file cannot be read: workers then read their disks).
+        // `DISTRAY_MPI_LOAD=disk` has every rank read its own copy, to measure the difference.
+        let from_disk = std::env::var("DISTRAY_MPI_LOAD").is_ok_and(|v| v == "disk");
+        let bundle = match &prepared {
+            Ok(_) if from_disk => Vec::new(),
+            Ok((load, _)) => bundle::read_files(load).unwrap_or_else(|e| {
+                eprintln!("distray: the workers read the scene's files themselves: {e}");
+                Vec::new()
+            }),
+            Err(_) => Vec::new(),
+        };
+        drop(mpi.broadcast(Some(bundle)));
         let (load, job) = match prepared {
             Ok(x) => x,
             Err(e) => {
@@ -56,9 +70,25 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
             eprintln!("distray: {note}");
         }
         let threads = threads.unwrap_or_else(|| launch::default_threads(mpi.workers_here()));
+        let received = mpi.broadcast(None);
+        let source: Box<dyn SceneSource> = if received.is_empty() {
+            Box::new(FromDisk { root: None })
+        } else {
+            match bundle::decode(&received) {
+                Ok(files) => Box::new(FromCopies::new(files)),
+                Err(e) => {
+                    eprintln!(
+                        "distray: rank {}: {e}; reading the files from disk",
+                        mpi.rank()
+                    );
+                    Box::new(FromDisk { root: None })
+                }
+            }
+        };
+        drop(received);
         let mut link = mpi.link();
         let (tx, rx) = std::sync::mpsc::channel();
-        match run_worker(&mut link, &tx, &rx, &FromDisk { root: None }, threads) {
+        match run_worker(&mut link, &tx, &rx, source.as_ref(), threads) {
             Ok(()) => Ok(()),
             // Rank 0 has reported it and renders on without this rank. Exit 0: a non-zero
             // status would make mpirun kill the whole job, rank 0's render with it.

@@ -7,7 +7,7 @@ use std::path::Path;
 
 /// SHA-256 of a file's contents.
 pub fn hash_file(path: &Path) -> std::io::Result<[u8; 32]> {
-    let mut f = std::fs::File::open(path)?;
+    let (mut f, _) = crate::os::files::open(path)?;
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 16];
     loop {

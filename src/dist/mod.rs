@@ -7,10 +7,11 @@
 //!   filling the film. Around it: `start` (a fresh or resumed beginning), `peer` (what the
 //!   server knows of each worker), `validate` (the checks of every result), `timeout` (stalled
 //!   workers) and [`checkpoint`] (the file and the `Checkpointer` that writes it).
-//! - [`worker`] is the one worker loop.
+//! - [`worker`] is the one worker loop; [`bundle`] carries the scene's files to MPI ranks.
 //!
 //! Every render, `distray render` included, goes through these loops, so local, TCP and MPI
 //! renders take one code path and give one image, bit for bit.
+pub mod bundle;
 pub mod checkpoint;
 pub mod frame;
 pub mod handshake;
@@ -39,4 +40,4 @@ pub use passes::{StopRule, Stopped};
 pub use protocol::{Load, Message};
 pub use run::{render_local, render_local_workers};
 pub use server::{CheckpointPlan, ServeError, ServeOptions, serve};
-pub use worker::{FromDisk, Preloaded, WorkerError, run_worker};
+pub use worker::{FromCopies, FromDisk, Preloaded, WorkerError, run_worker};

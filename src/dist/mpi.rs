@@ -130,6 +130,20 @@ impl Mpi {
         self.first_worker_here
     }
 
+    /// Broadcasts rank 0's `bundle` (ignored elsewhere) to every rank, which returns it.
+    /// Collective: every rank must call it once, rank 0 with `Some`.
+    pub fn broadcast(&self, bundle: Option<Vec<u8>>) -> Vec<u8> {
+        let root = self.world.process_at_rank(0);
+        let mut len = bundle.as_ref().map_or(0, |b| b.len() as u64);
+        root.broadcast_into(&mut len);
+        let mut buf = bundle.unwrap_or_else(|| vec![0; len as usize]);
+        // MPI counts are i32: the bytes go in chunks of 1 GiB.
+        for chunk in buf.chunks_mut(1 << 30) {
+            root.broadcast_into(chunk);
+        }
+        buf
+    }
+
     /// Ends every rank of the job now.
     pub fn abort(&self, code: i32) -> ! {
         self.world.abort(code)

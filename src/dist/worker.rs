@@ -99,6 +99,35 @@ impl SceneSource for FromDisk {
     }
 }
 
+/// Copies of the files received in memory (an MPI broadcast from rank 0), served in place of
+/// the disk for the first `Load` and released after it; checked as [`FromDisk`] checks files.
+/// A file the copies lack is read from disk.
+pub struct FromCopies {
+    copies: std::sync::Mutex<Option<crate::os::files::Overlay>>,
+}
+
+impl FromCopies {
+    pub fn new(files: Vec<(PathBuf, Vec<u8>)>) -> Self {
+        FromCopies {
+            copies: std::sync::Mutex::new(Some(crate::os::files::Overlay::install(files))),
+        }
+    }
+}
+
+impl SceneSource for FromCopies {
+    fn load(&self, load: &Load) -> Result<Scenery<'_>, String> {
+        let loaded = FromDisk { root: None }.load(load);
+        // The scene holds what it needs now: free the copies.
+        drop(
+            self.copies
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .take(),
+        );
+        loaded
+    }
+}
+
 /// Serves one server until `Quit`: waits for `Load`, loads, answers `Loaded`, then renders
 /// every `Trace` on `threads` render threads. `inbox` is the main thread's event queue and
 /// `inbox_tx` its sender, cloned for the render threads.

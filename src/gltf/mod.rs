@@ -119,7 +119,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
 
 /// Reads the glTF file at `path`, confined to `root` when one is given.
 pub fn load(path: &Path, root: Option<&Root>) -> Result<GltfScene, GltfError> {
-    let bytes = std::fs::read(path).map_err(|e| GltfError::at(path, "", e.to_string()))?;
+    let bytes = crate::os::files::read(path).map_err(|e| GltfError::at(path, "", e.to_string()))?;
     load_bytes(path, &bytes, root)
 }
 

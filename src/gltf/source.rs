@@ -102,13 +102,15 @@ pub fn read(path: &Path, bytes: &[u8], root: Option<&Root>) -> Result<Source, Gl
                 None => {
                     let file = file_uri(dir, uri, root)
                         .map_err(|m| GltfError::at(path, format!("{at}/uri"), m))?;
-                    let data = std::fs::read(&file).map_err(|e| {
-                        GltfError::at(
-                            path,
-                            format!("{at}/uri"),
-                            format!("{}: {e}", file.display()),
-                        )
-                    })?;
+                    let data = crate::os::files::read(&file)
+                        .map(|d| d.into_vec())
+                        .map_err(|e| {
+                            GltfError::at(
+                                path,
+                                format!("{at}/uri"),
+                                format!("{}: {e}", file.display()),
+                            )
+                        })?;
                     files.push(file);
                     data
                 }

@@ -77,10 +77,12 @@ pub(crate) fn read_file(
     space: ColorSpace,
     max_side: u32,
 ) -> Result<RgbImage, ReadError> {
-    let reader = ::image::ImageReader::open(path)
-        .map_err(ReadError::Io)?
-        .with_guessed_format()
-        .map_err(ReadError::Io)?;
+    let (file, _) = crate::os::files::open(path).map_err(ReadError::Io)?;
+    let mut reader = ::image::ImageReader::new(file);
+    if let Ok(format) = ::image::ImageFormat::from_path(path) {
+        reader.set_format(format);
+    }
+    let reader = reader.with_guessed_format().map_err(ReadError::Io)?;
     read_from(reader, space, max_side)
 }
 

@@ -44,7 +44,7 @@ pub struct DiffuseMap {
 
 /// Reads the library at `path`.
 pub fn load(path: &Path) -> Result<Vec<MtlMaterial>, MeshError> {
-    let bytes = std::fs::read(path).map_err(|e| MeshError::io(path, e))?;
+    let bytes = crate::os::files::read(path).map_err(|e| MeshError::io(path, e))?;
     parse(path, &String::from_utf8_lossy(&bytes))
 }
 

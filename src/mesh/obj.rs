@@ -42,7 +42,7 @@ use std::path::Path;
 
 /// Reads and loads an OBJ file.
 pub(super) fn load(path: &Path) -> Result<MeshData, MeshError> {
-    let bytes = std::fs::read(path).map_err(|e| MeshError::io(path, e))?;
+    let bytes = crate::os::files::read(path).map_err(|e| MeshError::io(path, e))?;
     parse(path, &String::from_utf8_lossy(&bytes))
 }
 

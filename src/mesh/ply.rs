@@ -39,7 +39,7 @@
 //! checked against the bytes left too; the header is capped at 1 MiB.
 use super::{DataProblem, IndexKind, Location, MeshData, MeshError};
 use glam::{Vec2, Vec3};
-use std::io::{BufRead, BufReader, ErrorKind, Read};
+use std::io::{BufRead, ErrorKind, Read};
 use std::path::Path;
 
 /// Longest header accepted, in bytes.
@@ -47,9 +47,8 @@ const MAX_HEADER_BYTES: u64 = 1 << 20;
 
 /// Opens and loads a PLY file.
 pub(super) fn load(path: &Path) -> Result<MeshData, MeshError> {
-    let file = std::fs::File::open(path).map_err(|e| MeshError::io(path, e))?;
-    let len = file.metadata().map_err(|e| MeshError::io(path, e))?.len();
-    read(path, BufReader::new(file), len)
+    let (file, len) = crate::os::files::open(path).map_err(|e| MeshError::io(path, e))?;
+    read(path, file, len)
 }
 
 /// Loads PLY data of `len` bytes from `reader`; `path` is only used in errors.

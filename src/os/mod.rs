@@ -6,6 +6,7 @@
 //! - [`host`] reads CPU clocks, the host name and peak memory;
 //! - [`affinity`] reads and widens the CPUs a launcher bound the process to;
 //! - [`launch`] tells a plain start from an MPI launcher's and picks thread counts;
+//! - [`files`] reads scene files from disk or from in-memory copies (an MPI broadcast);
 //! - [`atomic`] writes a file so that a crash never leaves it half written;
 //! - [`alloc`] allocates the buffers whose size the user picks, with an error when memory is short.
 //!
@@ -13,6 +14,7 @@
 pub mod affinity;
 pub mod alloc;
 pub mod atomic;
+pub mod files;
 pub mod host;
 pub mod launch;
 pub mod root;

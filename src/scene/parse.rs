@@ -28,7 +28,7 @@ impl<T> Parsed<T> {
 }
 
 fn parse_file<T: DeserializeOwned>(path: &Path) -> Result<Parsed<T>, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+    let text = crate::os::files::read_to_string(path).map_err(|source| SceneError::Io {
         path: path.to_path_buf(),
         source,
     })?;

@@ -273,6 +273,60 @@ fn an_mpi_rank_whose_files_differ_is_refused_and_the_render_goes_on() {
     );
 }
 
+/// The scene's files are read by rank 0 alone and broadcast: worker ranks started in an empty
+/// folder render the local bytes (OBJ, MTL, PNG textures and PLY; glTF with its buffer).
+#[cfg(feature = "mpi")]
+#[test]
+fn mpi_workers_in_an_empty_folder_get_the_files_from_rank_0() {
+    let d = temp_dir("mpibcast");
+    let empty = d.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    for scene in [
+        CORNELL,
+        "scenes/dist_texture_test.toml",
+        "scenes/cornell.gltf",
+    ] {
+        let local = d.join("local.exr");
+        cli_render(scene, &local, &SMALL);
+        let out = d.join("mpi.exr");
+        let stats = d.join("mpi.json");
+        let args = [
+            &["render", scene, "--quiet", "-o", out.to_str().unwrap()][..],
+            &SMALL[..],
+            &["--stats", stats.to_str().unwrap()][..],
+        ]
+        .concat();
+        let mut c = std::process::Command::new("timeout");
+        strip_launcher_env(&mut c);
+        let bin = env!("CARGO_BIN_EXE_distray");
+        c.arg("300")
+            .args(["mpirun", "--oversubscribe", "-np", "1", "--wdir", ROOT, bin])
+            .args(&args)
+            .args([":", "-np", "2", "--wdir", empty.to_str().unwrap(), bin])
+            .args(&args)
+            .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+        let o = c.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{scene}: {err}");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        let workers = json["workers"].as_array().unwrap();
+        assert_eq!(workers.len(), 2, "{scene}: {json}\n{err}");
+        assert!(
+            json["dropped_workers"]
+                .as_array()
+                .is_none_or(|d| d.is_empty()),
+            "{json}"
+        );
+        assert_same_bytes(
+            scene,
+            &local,
+            &[("mpirun, workers in an empty folder", out.clone())],
+        );
+    }
+}
+
 /// `mpirun -np 2` on a workstation: Open MPI binds its two ranks to one core each, so the one
 /// worker would render on one core while rank 0 idles on the other. The worker widens its
 /// binding to the node's cores, says so, and renders on all of them.

@@ -124,14 +124,16 @@ fn read_exr(path: &Path) -> Result<RgbImage, EnvMapError> {
         path: path.to_path_buf(),
         source,
     };
-    if let Err(source) = std::fs::metadata(path) {
-        return Err(EnvMapError::Io {
-            path: path.to_path_buf(),
-            source,
-        });
-    }
+    let open = || {
+        crate::os::files::open(path)
+            .map(|(r, _)| r)
+            .map_err(|source| EnvMapError::Io {
+                path: path.to_path_buf(),
+                source,
+            })
+    };
     // The header first: the size is checked before anything is allocated for pixels.
-    let meta = ::exr::meta::MetaData::read_from_file(path, false).map_err(exr_err)?;
+    let meta = ::exr::meta::MetaData::read_from_buffered(open()?, false).map_err(exr_err)?;
     let has = |h: &::exr::meta::header::Header, name: &str| {
         h.channels.list.iter().any(|c| c.name.to_string() == name)
     };
@@ -174,7 +176,7 @@ fn read_exr(path: &Path) -> Result<RgbImage, EnvMapError> {
         .first_valid_layer()
         .all_attributes()
         .non_parallel()
-        .from_file(path)
+        .from_buffered(open()?)
         .map_err(exr_err)?;
     let layer = image.layer_data;
     let (width, height) = (layer.size.width(), layer.size.height());

@@ -31,7 +31,7 @@ impl TextureCache {
         path: &Path,
         space: ColorSpace,
     ) -> Result<Arc<ImageTexture>, TextureError> {
-        let canonical = path.canonicalize().map_err(|source| TextureError::Io {
+        let canonical = crate::os::files::canonical(path).map_err(|source| TextureError::Io {
             path: path.to_path_buf(),
             source,
         })?;
