@@ -222,12 +222,17 @@ fn cornell_copies(tag: &str) -> (PathBuf, PathBuf) {
     (good, bad)
 }
 
+/// A rank that reads its own disk (`DISTRAY_MPI_LOAD=disk`) and finds a file different from
+/// rank 0's is refused, named, and the render goes on without it. With the broadcast (the
+/// default) the rank's disk does not matter: it takes part and the image is the same.
 #[cfg(feature = "mpi")]
 #[test]
 fn an_mpi_rank_whose_files_differ_is_refused_and_the_render_goes_on() {
     let (good, bad) = cornell_copies("mpihash");
     let out = good.join("o.exr");
     let stats = good.join("o.json");
+    let reference = good.join("r.exr");
+    render(&reference, &[]);
     let mut args = vec!["render", "scenes/cornell.toml", "--quiet"];
     args.extend(SMALL);
     args.extend([
@@ -236,41 +241,44 @@ fn an_mpi_rank_whose_files_differ_is_refused_and_the_render_goes_on() {
         "--stats",
         stats.to_str().unwrap(),
     ]);
-    // Two app contexts: ranks 0 and 1 in the good copy, rank 2 in the bad one.
-    let mut c = std::process::Command::new("timeout");
-    strip_launcher_env(&mut c);
-    c.args(["300", "mpirun", "--oversubscribe", "-np", "2", "-wdir"])
-        .arg(&good)
-        .arg(env!("CARGO_BIN_EXE_distray"))
-        .args(&args)
-        .args([":", "-np", "1", "-wdir"])
-        .arg(&bad)
-        .arg(env!("CARGO_BIN_EXE_distray"))
-        .args(&args)
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
-    let o = c.output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
-    assert!(
-        err.contains("worker rank 2 dropped")
-            && err.contains("scenes/assets/cornell/large-box.obj")
-            && err.contains("differs"),
-        "the server does not name the rank and the file: {err}"
-    );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-    assert_eq!(
-        json["dropped_workers"].as_array().unwrap().len(),
-        1,
-        "{json}"
-    );
-    let reference = good.join("r.exr");
-    render(&reference, &[]);
-    assert!(
-        read(&reference) == read(&out),
-        "the render without rank 2 differs"
-    );
+    for load in ["disk", "broadcast"] {
+        // Two app contexts: ranks 0 and 1 in the good copy, rank 2 in the bad one.
+        let mut c = std::process::Command::new("timeout");
+        strip_launcher_env(&mut c);
+        c.args(["300", "mpirun", "--oversubscribe", "-np", "2", "-wdir"])
+            .arg(&good)
+            .arg(env!("CARGO_BIN_EXE_distray"))
+            .args(&args)
+            .args([":", "-np", "1", "-wdir"])
+            .arg(&bad)
+            .arg(env!("CARGO_BIN_EXE_distray"))
+            .args(&args)
+            .env("DISTRAY_MPI_LOAD", load)
+            .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+        let o = c.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{load}: {err}");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        let dropped = json["dropped_workers"].as_array().map_or(0, Vec::len);
+        if load == "disk" {
+            assert!(
+                err.contains("worker rank 2 dropped")
+                    && err.contains("scenes/assets/cornell/large-box.obj")
+                    && err.contains("differs"),
+                "the server does not name the rank and the file: {err}"
+            );
+            assert_eq!(dropped, 1, "{json}");
+        } else {
+            assert_eq!(dropped, 0, "{json}\n{err}");
+            assert_eq!(json["workers"].as_array().unwrap().len(), 2, "{json}");
+        }
+        assert!(
+            read(&reference) == read(&out),
+            "{load}: the render differs from the local one"
+        );
+    }
 }
 
 /// The scene's files are read by rank 0 alone and broadcast: worker ranks started in an empty
