@@ -131,9 +131,6 @@ pub fn read_material(
     if emissive_texture.is_some() {
         warn("emissiveTexture is not read yet: the primitive emits emissiveFactor uniformly");
     }
-    if normal_texture.as_ref().is_some_and(|(_, s)| *s != 1.0) {
-        warn("normalTexture's scale is not read yet: the map is applied at scale 1");
-    }
     let strength = m.emissive_strength().unwrap_or(1.0);
     let (specular, specular_color) = match m.specular() {
         Some(s) => {

@@ -139,6 +139,9 @@ pub struct MaterialDesc {
     pub two_sided: Option<bool>,
     /// A tangent-space normal map: the name of an image texture, read as linear data.
     pub normal_map: Option<String>,
+    /// The normal map's strength (glTF's `normalTexture.scale`): the map's tangent-space x and
+    /// y are multiplied by it before normalising; default 1.
+    pub normal_scale: Option<f32>,
     /// A bump map: the name of any texture, whose luminance is the height.
     pub bump: Option<String>,
     /// Height per unit of UV (image and checker) or of world space (noise); default 1.

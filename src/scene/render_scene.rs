@@ -185,6 +185,7 @@ impl Scene {
                 ns,
                 ng.into(),
                 dpdu,
+                1.0,
                 uv,
                 p.into(),
                 -Vec3::from(ray.d),

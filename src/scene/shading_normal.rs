@@ -2,10 +2,13 @@
 //!
 //! Only materials with a map reach this code; the scene checks one per-material tag per hit.
 //!
-//! - The tangent frame is built from the surface's ∂p/∂u, made orthogonal to the shading
-//!   normal. When ∂p/∂u is zero or parallel to the normal (no UVs, degenerate UVs, a sphere's
+//! - The tangent frame is built from the surface's tangent (a mesh's TANGENT attribute where
+//!   it has one, else ∂p/∂u), made orthogonal to the shading normal; the bitangent is
+//!   `n × t` times the handedness (TANGENT's `w`, else 1). When the tangent is zero or parallel to the normal (no UVs, degenerate UVs, a sphere's
 //!   pole), the frame is built from the normal alone (Duff et al.), never from NaN.
-//! - A normal map texel `c` in [0,1]³ is the tangent-space normal `2c − 1`.
+//! - A normal map texel `c` in [0,1]³ is the tangent-space normal `2c − 1`, its x and y
+//!   multiplied by the map's scale (glTF's `normalTexture.scale`: `(2c − 1) · (s, s, 1)`,
+//!   normalised).
 //! - A bump map's height `h` (the texture's luminance) bends the normal by its differences
 //!   along the tangent and bitangent: `n − strength · (∂h/∂t · t + ∂h/∂b · b)`.
 //! - The result must face the viewer on the same side as the geometric normal. A bent normal
@@ -20,8 +23,8 @@ use glam::{Vec2, Vec3};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum NormalMod {
     None,
-    /// A tangent-space normal map: an image texture index.
-    Map(u32),
+    /// A tangent-space normal map: an image texture index and the scale of its x and y.
+    Map(u32, f32),
     /// A bump map: a texture index and the strength.
     Bump(u32, f32),
 }
@@ -37,7 +40,8 @@ fn luminance(c: Rgb) -> f32 {
 }
 
 /// The bent shading normal. `ns` and `ng` are unit and on the same side, `dpdu` the world
-/// tangent (may be zero), `wo` the unit direction towards the viewer.
+/// tangent (may be zero) and `sign` the frame's handedness (±1: the bitangent is
+/// `sign · ns × t`), `wo` the unit direction towards the viewer.
 #[allow(clippy::too_many_arguments)]
 pub fn bend(
     m: NormalMod,
@@ -45,13 +49,14 @@ pub fn bend(
     ns: Vec3,
     ng: Vec3,
     dpdu: Vec3,
+    sign: f32,
     uv: Vec2,
     p: Vec3,
     wo: Vec3,
 ) -> Vec3 {
     let t = dpdu - ns * ns.dot(dpdu);
     let (t, b) = match t.try_normalize() {
-        Some(t) => (t, ns.cross(t)),
+        Some(t) => (t, ns.cross(t) * sign),
         None => {
             let f = Frame::from_normal(ns);
             (f.s, f.t)
@@ -59,9 +64,9 @@ pub fn bend(
     };
     let n = match m {
         NormalMod::None => return ns,
-        NormalMod::Map(i) => {
+        NormalMod::Map(i, scale) => {
             let c = textures[i as usize].eval(uv, p);
-            let local = c * 2.0 - Vec3::ONE;
+            let local = (c * 2.0 - Vec3::ONE) * Vec3::new(scale, scale, 1.0);
             t * local.x + b * local.y + ns * local.z
         }
         NormalMod::Bump(i, strength) => {
@@ -107,12 +112,18 @@ mod tests {
     /// [`bend`] by the one-texel normal map `texel`, on a surface whose shading and geometric
     /// normals are +z, at uv (0, 0) and the origin.
     fn bend_by_map(texel: [f32; 3], dpdu: Vec3, wo: Vec3) -> Vec3 {
+        bend_scaled(texel, 1.0, dpdu, 1.0, wo)
+    }
+
+    /// [`bend_by_map`] with the map's `scale` and the frame's handedness `sign`.
+    fn bend_scaled(texel: [f32; 3], scale: f32, dpdu: Vec3, sign: f32, wo: Vec3) -> Vec3 {
         bend(
-            NormalMod::Map(0),
+            NormalMod::Map(0, scale),
             &map(texel),
             Vec3::Z,
             Vec3::Z,
             dpdu,
+            sign,
             Vec2::ZERO,
             Vec3::ZERO,
             wo,
@@ -129,6 +140,47 @@ mod tests {
         let texel = [0.5 + s / 2.0, 0.5, 0.5 + c / 2.0];
         let n = bend_by_map(texel, dpdu, wo);
         assert!((n - Vec3::new(s, 0.0, c)).length() < 1e-5, "{n}");
+    }
+
+    #[test]
+    fn a_maps_scale_multiplies_its_tangent_plane_components() {
+        // A texel tilting 30° towards +u and 20° towards +v: (2c − 1) = (a, b, c).
+        let local = Vec3::new(0.4, 0.25, 0.8);
+        let texel = ((local + Vec3::ONE) / 2.0).to_array();
+        let (dpdu, wo) = (Vec3::X, Vec3::Z);
+        // Scale 0 leaves the normal unbent.
+        let n = bend_scaled(texel, 0.0, dpdu, 1.0, wo);
+        assert!((n - Vec3::Z).length() < 1e-6, "{n}");
+        // Scale 2: normalize((2a, 2b, c)), as the glTF spec's scaledNormal.
+        let n = bend_scaled(texel, 2.0, dpdu, 1.0, wo);
+        let want = (local * Vec3::new(2.0, 2.0, 1.0)).normalize();
+        assert!((n - want).length() < 1e-5, "{n} vs {want}");
+        assert!(
+            n.x / n.z > 1.9 * local.x / local.z,
+            "{n} tilts twice as far"
+        );
+        // Scale 1 is the plain map, bit for bit.
+        assert_eq!(
+            bend_scaled(texel, 1.0, dpdu, 1.0, wo),
+            bend_by_map(texel, dpdu, wo)
+        );
+    }
+
+    #[test]
+    fn the_handedness_flips_the_bitangent() {
+        // A texel tilting towards +v (the bitangent): with sign −1, towards −y.
+        let local = Vec3::new(0.0, 0.5, 0.75f32.sqrt());
+        let texel = ((local + Vec3::ONE) / 2.0).to_array();
+        let n = bend_scaled(texel, 1.0, Vec3::X, 1.0, Vec3::Z);
+        assert!((n - local).length() < 1e-5, "{n}");
+        let n = bend_scaled(texel, 1.0, Vec3::X, -1.0, Vec3::Z);
+        assert!(
+            (n - local * Vec3::new(1.0, -1.0, 1.0)).length() < 1e-5,
+            "{n}"
+        );
+        // A tangent along +y (rotated 90°) puts the map's +u there and its +v along −x.
+        let n = bend_scaled(texel, 1.0, Vec3::Y, 1.0, Vec3::Z);
+        assert!((n - Vec3::new(-0.5, 0.0, local.z)).length() < 1e-5, "{n}");
     }
 
     #[test]
@@ -175,6 +227,7 @@ mod tests {
             Vec3::Z,
             Vec3::Z,
             Vec3::X,
+            1.0,
             Vec2::new(0.5, 0.5),
             Vec3::ZERO,
             Vec3::Z,

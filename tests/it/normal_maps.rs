@@ -26,10 +26,15 @@ fn cam() -> String {
 
 /// Renders with a 1×1 PNG normal map of the given bytes; returns the image.
 fn with_map(tag: &str, texel: [u8; 3]) -> Vec<[f32; 3]> {
+    with_scaled_map(tag, texel, "")
+}
+
+/// [`with_map`] with more material lines (`normal_scale = 2`).
+fn with_scaled_map(tag: &str, texel: [u8; 3], scale: &str) -> Vec<[f32; 3]> {
     let scene = write_scene(
         tag,
         &lit_square(
-            "normal_map = \"n\"",
+            &format!("normal_map = \"n\"\n{scale}"),
             "[textures.n]\ntype = \"image\"\nfile = \"normal map.png\"",
         ),
         &cam(),
@@ -61,22 +66,51 @@ fn a_flat_normal_map_renders_as_no_map() {
     }
 }
 
+/// The summed red of the four centre pixels, which see the light along the geometric normal.
+fn centre(img: &[[f32; 3]]) -> f32 {
+    [(11, 11), (12, 11), (11, 12), (12, 12)]
+        .iter()
+        .map(|&(x, y)| img[y * 24 + x][0])
+        .sum::<f32>()
+}
+
 #[test]
 fn a_tilted_normal_map_scales_the_light_by_the_cosine() {
     // 30° towards +u: (sin 30°, 0, cos 30°) → bytes (191, 128, 238).
     let tilted = with_map("nm-tilt", [191, 128, 238]);
     let none = plain();
-    // The centre pixels see the light along the geometric normal.
-    let centre = |img: &[[f32; 3]]| {
-        [(11, 11), (12, 11), (11, 12), (12, 12)]
-            .iter()
-            .map(|&(x, y)| img[y * 24 + x][0])
-            .sum::<f32>()
-    };
     let n = glam::Vec3::new(191.0, 128.0, 238.0) / 255.0 * 2.0 - 1.0;
     let cos = n.normalize().z;
     let ratio = centre(&tilted) / centre(&none);
     assert!((ratio - cos).abs() < 0.02, "ratio {ratio}, cos {cos}");
+}
+
+#[test]
+fn normal_scale_scales_the_maps_tilt_as_gltf_does() {
+    // The 30° map of the test above at scale 0 is flat; at scale 2 the light falls by the
+    // cosine of normalize((2x, 2y, z)) (the glTF spec's scaledNormal), 0.64 against 0.87.
+    let texel = [191, 128, 238];
+    let none = plain();
+    let flat = with_scaled_map("nm-scale0", texel, "normal_scale = 0");
+    let ratio = centre(&flat) / centre(&none);
+    assert!((ratio - 1.0).abs() < 0.005, "scale 0: ratio {ratio}");
+    let n = glam::Vec3::new(191.0, 128.0, 238.0) / 255.0 * 2.0 - 1.0;
+    let cos2 = (n * glam::Vec3::new(2.0, 2.0, 1.0)).normalize().z;
+    let doubled = with_scaled_map("nm-scale2", texel, "normal_scale = 2");
+    let ratio = centre(&doubled) / centre(&none);
+    assert!(
+        (ratio - cos2).abs() < 0.02,
+        "scale 2: ratio {ratio}, cos {cos2}"
+    );
+    assert!(
+        (ratio - n.normalize().z).abs() > 0.1,
+        "scale 2 differs from scale 1"
+    );
+    // Scale 1 is the plain map, bit for bit.
+    assert_eq!(
+        with_scaled_map("nm-scale1", texel, "normal_scale = 1"),
+        with_map("nm-scale1b", texel)
+    );
 }
 
 #[test]
@@ -164,4 +198,15 @@ fn bad_normal_maps_are_rejected_with_the_line() {
     assert!(e.contains("not both"), "{e}");
     let e = load("nm-strength", "bump_strength = 2", "");
     assert!(e.contains("`bump_strength` needs `bump`"), "{e}");
+    let e = load("nm-scale-alone", "normal_scale = 2", "");
+    assert!(
+        e.contains("scene.toml:") && e.contains("`normal_scale` needs `normal_map`"),
+        "{e}"
+    );
+    let e = load(
+        "nm-scale-nan",
+        "normal_map = \"n\"\nnormal_scale = nan",
+        "[textures.n]\ntype = \"image\"\nfile = \"n.png\"",
+    );
+    assert!(e.contains("`normal_scale` must be finite"), "{e}");
 }

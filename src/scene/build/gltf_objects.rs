@@ -248,9 +248,12 @@ impl Ctx<'_> {
                 }
             }
         }
-        if let Some((tex, _scale)) = &m.normal_texture {
+        if let Some((tex, scale)) = &m.normal_texture {
             let name = self.texture(tex, &[1.0; 3], desc)?;
             t.insert("normal_map".into(), name.into());
+            if *scale != 1.0 {
+                t.insert("normal_scale".into(), num(*scale));
+            }
         }
         Ok(t)
     }

@@ -26,7 +26,8 @@ pub struct BuiltMaterial {
 #[derive(Clone, Debug, PartialEq)]
 pub enum NormalDesc {
     None,
-    Map(String),
+    /// A normal map and its scale.
+    Map(String, f32),
     Bump(String, f32),
 }
 
@@ -99,6 +100,17 @@ pub fn build_material(
         Ok(c)
     };
     let two_sided = d.two_sided.unwrap_or(true);
+    if d.normal_scale.is_some() && d.normal_map.is_none() {
+        return Err(err(format!(
+            "material `{name}`: `normal_scale` needs `normal_map`"
+        )));
+    }
+    let normal_scale = d.normal_scale.unwrap_or(1.0);
+    if !normal_scale.is_finite() {
+        return Err(err(format!(
+            "material `{name}`: `normal_scale` must be finite, not {normal_scale}"
+        )));
+    }
     let normals = match (&d.normal_map, &d.bump, d.bump_strength) {
         (Some(_), Some(_), _) => {
             return Err(err(format!(
@@ -110,7 +122,7 @@ pub fn build_material(
                 "material `{name}`: `bump_strength` needs `bump`"
             )));
         }
-        (Some(m), None, None) => NormalDesc::Map(m.clone()),
+        (Some(m), None, None) => NormalDesc::Map(m.clone(), normal_scale),
         (None, Some(b), strength) => {
             let s = strength.unwrap_or(1.0);
             if !s.is_finite() {

@@ -153,7 +153,7 @@ impl Builder<'_> {
         };
         let normals = match &built.normals {
             NormalDesc::None => NormalMod::None,
-            NormalDesc::Map(t) => {
+            NormalDesc::Map(t, scale) => {
                 let i = tex(t, ColorSpace::Linear)?;
                 if !matches!(pal.textures[i as usize], Texture::Image { .. }) {
                     return Err(self.err(
@@ -161,7 +161,7 @@ impl Builder<'_> {
                         format!("material `{name}`: `normal_map` must name an image texture"),
                     ));
                 }
-                NormalMod::Map(i)
+                NormalMod::Map(i, *scale)
             }
             NormalDesc::Bump(t, s) => {
                 let i = tex(t, ColorSpace::Linear)?;
