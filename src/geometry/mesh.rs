@@ -247,6 +247,21 @@ impl Mesh {
         if t.is_finite() { t } else { Vec3A::ZERO }
     }
 
+    /// The mesh-space tangent of a hit from the TANGENT attribute (interpolated) and its
+    /// handedness (the sign of the interpolated `w`); `None` when the mesh has no tangents or
+    /// they cancel there, and the UVs' ∂p/∂u frames the normal map.
+    #[inline]
+    pub fn tangent_attribute(&self, h: &MeshHit) -> Option<(Vec3A, f32)> {
+        let tangents = self.data.tangents.as_ref()?;
+        let idx = self.data.triangles[h.tri as usize];
+        let b0 = 1.0 - h.b1 - h.b2;
+        let v = idx.map(|k| glam::Vec4::from(tangents[k as usize]));
+        let t = v[0] * b0 + v[1] * h.b1 + v[2] * h.b2;
+        let xyz = Vec3A::new(t.x, t.y, t.z);
+        (xyz.length_squared() > 0.0 && xyz.is_finite())
+            .then_some((xyz, if t.w < 0.0 { -1.0 } else { 1.0 }))
+    }
+
     /// The interpolated vertex colour of a hit, if the mesh has vertex colours.
     #[inline]
     pub fn color(&self, h: &MeshHit) -> Option<Vec3> {

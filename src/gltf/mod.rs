@@ -224,7 +224,8 @@ fn read_materials(
     Ok(out)
 }
 
-/// A mesh's primitives, grouped by (normals, uvs) and emissive ones alone.
+/// A mesh's primitives, grouped by the attributes they have (normals, uvs, colours, tangents)
+/// and emissive ones alone.
 fn read_mesh(
     src: &source::Source,
     path: &Path,
@@ -233,8 +234,8 @@ fn read_mesh(
     skipped: &mut usize,
 ) -> Result<Vec<Group>, GltfError> {
     let default = materials.len() - 1;
-    // Key: (emissive primitive index or MAX, has normals, has uvs, has colours).
-    let mut groups: BTreeMap<(usize, bool, bool, bool), Group> = BTreeMap::new();
+    // Key: (emissive primitive index or MAX, has normals, has uvs, has colours, has tangents).
+    let mut groups: BTreeMap<(usize, bool, bool, bool, bool), Group> = BTreeMap::new();
     for prim in mesh.primitives() {
         let at = format!("/meshes/{}/primitives/{}", mesh.index(), prim.index());
         if !primitive::has_area(prim.mode()) {
@@ -250,6 +251,7 @@ fn read_mesh(
             piece.normals.is_some(),
             piece.uvs.is_some(),
             piece.colors.is_some(),
+            piece.tangents.is_some(),
         );
         let g = groups.entry(key).or_insert_with(|| Group {
             pointer: at.clone(),
@@ -257,6 +259,7 @@ fn read_mesh(
                 normals: piece.normals.as_ref().map(|_| Vec::new()),
                 uvs: piece.uvs.as_ref().map(|_| Vec::new()),
                 colors: piece.colors.as_ref().map(|_| Vec::new()),
+                tangents: piece.tangents.as_ref().map(|_| Vec::new()),
                 parts: Some(Box::default()),
                 ..MeshData::default()
             },
@@ -289,6 +292,9 @@ fn read_mesh(
         }
         if let (Some(c), Some(pc)) = (g.data.colors.as_mut(), piece.colors) {
             c.extend(pc);
+        }
+        if let (Some(t), Some(pt)) = (g.data.tangents.as_mut(), piece.tangents) {
+            t.extend(pt);
         }
         for t in &piece.triangles {
             g.data.triangles.push(t.map(|k| k + base as u32));

@@ -1,10 +1,12 @@
 //! One mesh primitive to triangles: its mode (TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN; points
 //! and lines are skipped by the caller), its indices (or none) and its POSITION, NORMAL,
-//! TEXCOORD_0 and COLOR_0 attributes.
+//! TEXCOORD_0, COLOR_0 and TANGENT attributes.
 //!
 //! glTF's texture coordinates have `v` running down the image, distray's (as OBJ's) up, so `v`
 //! becomes `1 − v`. Without NORMAL the primitive is flat-shaded, as the spec requires: distray
-//! then shades with the geometric normal.
+//! then shades with the geometric normal. TANGENT (VEC4: xyz the tangent, w the handedness)
+//! frames the material's normal map; a non-finite tangent becomes zero (that vertex falls back
+//! to the UVs' frame) and `w` becomes its sign, 1 unless negative.
 use super::accessor::{read, read_indices};
 use super::error::GltfError;
 use super::source::Source;
@@ -19,6 +21,8 @@ pub struct Piece {
     pub uvs: Option<Vec<Vec2>>,
     /// COLOR_0 (RGB or RGBA, alpha dropped), each channel clamped to [0, 1] (NaN to 1).
     pub colors: Option<Vec<[f32; 3]>>,
+    /// TANGENT: xyz (zero if not finite) and the handedness ±1.
+    pub tangents: Option<Vec<[f32; 4]>>,
     pub triangles: Vec<[u32; 3]>,
 }
 
@@ -91,6 +95,14 @@ pub fn read_piece(
         }
         None => None,
     };
+    let tangents = match prim.get(&Semantic::Tangents) {
+        Some(a) => {
+            same_count(&a, "TANGENT")?;
+            let v = read(src, path, &a, &attr("TANGENT"), &[4])?;
+            Some((0..n).map(|i| tangent(v.get::<4>(i))).collect())
+        }
+        None => None,
+    };
     let indices = match prim.indices() {
         Some(a) => read_indices(src, path, &a, &format!("{at}/indices"), n)?,
         None => (0..n as u32).collect(),
@@ -101,8 +113,16 @@ pub fn read_piece(
         normals,
         uvs,
         colors,
+        tangents,
         triangles,
     })
+}
+
+/// A TANGENT element as distray keeps it: a finite xyz (else zero) and `w` exactly ±1.
+fn tangent([x, y, z, w]: [f32; 4]) -> [f32; 4] {
+    let t = Vec3::new(x, y, z);
+    let t = if t.is_finite() { t } else { Vec3::ZERO };
+    [t.x, t.y, t.z, if w < 0.0 { -1.0 } else { 1.0 }]
 }
 
 /// The triangles of `mode` over `idx`, counter-clockwise as the spec orders them.

@@ -59,6 +59,10 @@ pub struct MeshData {
     /// Linear RGB vertex colours in [0, 1], one per vertex (glTF's COLOR_0), which multiply
     /// the material's colour; OBJ and PLY files give none.
     pub colors: Option<Vec<[f32; 3]>>,
+    /// Tangents, one per vertex (glTF's TANGENT): xyz the tangent (zero where unknown), w the
+    /// handedness ±1 (the bitangent is `w · n × t`). They frame normal maps in place of the
+    /// UVs' ∂p/∂u; OBJ and PLY files give none.
+    pub tangents: Option<Vec<[f32; 4]>>,
     /// Triangles as indices into `positions`, counter-clockwise as in the file. Polygons
     /// are cut into triangles (a fan where it stays inside, else ear clipping: [`polygon`]), so a
     /// face of n vertices gives n - 2 triangles in a row.
@@ -282,6 +286,7 @@ impl MeshData {
                 .transpose()
                 .map_err(oom)?,
             colors: None,
+            tangents: None,
             triangles: try_with_capacity(triangles, what).map_err(oom)?,
             parts: None,
             repairs: Default::default(),
@@ -382,6 +387,7 @@ pub enum Attribute {
     Normal,
     Uv,
     Color,
+    Tangent,
 }
 
 impl fmt::Display for Attribute {
@@ -391,6 +397,7 @@ impl fmt::Display for Attribute {
             Attribute::Normal => "normal",
             Attribute::Uv => "texture coordinate",
             Attribute::Color => "vertex colour",
+            Attribute::Tangent => "tangent",
         })
     }
 }
@@ -559,6 +566,7 @@ fn validate(mesh: &MeshData) -> Result<(), DataProblem> {
         (Attribute::Normal, mesh.normals.as_ref().map(Vec::len)),
         (Attribute::Uv, mesh.uvs.as_ref().map(Vec::len)),
         (Attribute::Color, mesh.colors.as_ref().map(Vec::len)),
+        (Attribute::Tangent, mesh.tangents.as_ref().map(Vec::len)),
     ] {
         if let Some(count) = count
             && count != n
@@ -643,6 +651,7 @@ mod tests {
             normals: None,
             uvs: None,
             colors: None,
+            tangents: None,
             triangles: vec![[0, 1, 2], [0, 2, 3]],
         }
     }

@@ -178,14 +178,14 @@ impl Scene {
         let mut ns: Vec3 = ns.into();
         let bend = self.material_normals[self.objects[object as usize].material as usize];
         if bend != NormalMod::None {
-            let dpdu = self.tangent(&h.prim, ns.into());
+            let (dpdu, sign) = self.tangent(&h.prim, ns.into());
             ns = shading_normal::bend(
                 bend,
                 &self.textures,
                 ns,
                 ng.into(),
                 dpdu,
-                1.0,
+                sign,
                 uv,
                 p.into(),
                 -Vec3::from(ray.d),
@@ -202,8 +202,11 @@ impl Scene {
         })
     }
 
-    /// The world tangent ∂p/∂u at a hit (zero where the surface has none), for normal maps.
-    fn tangent(&self, prim: &PrimRef, n: Vec3A) -> Vec3 {
+    /// The world tangent at a hit and the frame's handedness, for normal maps: a mesh's
+    /// TANGENT attribute where it has one (a direction, mapped by the object-to-world matrix;
+    /// a mirroring transform flips the handedness), else ∂p/∂u (zero where the surface has
+    /// none) with handedness 1.
+    fn tangent(&self, prim: &PrimRef, n: Vec3A) -> (Vec3, f32) {
         let t = match prim {
             PrimRef::Plane(i) => self.accel.planes[*i as usize].0.s,
             PrimRef::Top(i) => match &self.accel.prims[*i as usize].shape {
@@ -213,8 +216,17 @@ impl Scene {
             },
             PrimRef::Triangle { top, hit } => {
                 let Shape::Instance(inst) = &self.accel.prims[*top as usize].shape else {
-                    return Vec3::ZERO;
+                    return (Vec3::ZERO, 1.0);
                 };
+                if let Some((t, w)) = inst.mesh.tangent_attribute(hit) {
+                    return match &inst.transform {
+                        Some(m) => {
+                            let det = m.0.matrix3.determinant();
+                            ((m.0.matrix3 * t).into(), if det < 0.0 { -w } else { w })
+                        }
+                        None => (t.into(), w),
+                    };
+                }
                 let t = inst.mesh.tangent(hit);
                 match &inst.transform {
                     Some(m) => m.0.matrix3 * t,
@@ -222,7 +234,7 @@ impl Scene {
                 }
             }
         };
-        t.into()
+        (t.into(), 1.0)
     }
 
     /// True when the ray is blocked before `ray.tmax`.

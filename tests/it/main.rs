@@ -19,6 +19,7 @@ mod faults;
 mod fuzz_corpus;
 mod geometry;
 mod gltf;
+mod gltf_normal_maps;
 mod hostile_peer;
 mod image_io;
 mod integrators;

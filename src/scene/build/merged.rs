@@ -17,7 +17,9 @@ pub(super) struct MergedMesh {
 impl MergedMesh {
     /// Appends `m`, whose triangles belong to `objects[0]`, or with several objects to
     /// `objects[part of the triangle]`. Its vertices are placed by `xf64` (object to render
-    /// space, unrounded) and rounded once; `xf` (the same, rounded) maps its normals.
+    /// space, unrounded) and rounded once; `xf` (the same, rounded) maps its normals (by the
+    /// inverse transpose) and its tangents (as directions, their handedness flipped by a
+    /// mirroring transform, as [`crate::scene::Scene`] does for instances).
     ///
     /// # Errors
     /// [`OutOfMemory`] if the merged arrays cannot grow by `m`'s.
@@ -40,6 +42,9 @@ impl MergedMesh {
         }
         if m.colors.is_some() {
             alloc::try_reserve(d.colors.get_or_insert_with(Vec::new), v, what)?;
+        }
+        if m.tangents.is_some() {
+            alloc::try_reserve(d.tangents.get_or_insert_with(Vec::new), v, what)?;
         }
         alloc::try_reserve(&mut d.triangles, t, what)?;
         alloc::try_reserve(&mut self.objects, t, what)?;
@@ -72,6 +77,16 @@ impl MergedMesh {
         // A mirroring transform reverses the winding; swap two corners so that the front
         // face stays the one the normal transform (inverse transpose) maps, as for instances.
         let mirrored = xf.matrix3.determinant() < 0.0;
+        if let Some(t) = &m.tangents {
+            let w_sign = if mirrored { -1.0 } else { 1.0 };
+            self.data
+                .tangents
+                .get_or_insert_with(Vec::new)
+                .extend(t.iter().map(|&[x, y, z, w]| {
+                    let t = Vec3::from(xf.matrix3 * Vec3A::new(x, y, z)).normalize_or_zero();
+                    [t.x, t.y, t.z, w * w_sign]
+                }));
+        }
         self.data.triangles.extend(m.triangles.iter().map(|t| {
             let t = t.map(|k| k + base);
             if mirrored { [t[0], t[2], t[1]] } else { t }

@@ -28,8 +28,9 @@ pub(super) struct TopLevel {
     pub planes: Vec<(Plane, u32)>,
     /// The area lights so far; point lights follow.
     pub lights: Vec<Light>,
-    /// Single-use meshes, by which of normals and uvs they have (bit 0 normals, bit 1 uvs).
-    pub merged: [MergedMesh; 8],
+    /// Single-use meshes, by which attributes they have (bit 0 normals, bit 1 uvs, bit 2
+    /// colours, bit 3 tangents): a mesh without one pays nothing for it.
+    pub merged: [MergedMesh; 16],
     /// Meshes with several users, built once.
     shared: BTreeMap<PathBuf, Arc<Mesh>>,
 }
@@ -330,7 +331,8 @@ impl Builder<'_> {
             let data = slot.data.take().expect("single users take their data");
             let k = data.normals.is_some() as usize
                 + 2 * data.uvs.is_some() as usize
-                + 4 * data.colors.is_some() as usize;
+                + 4 * data.colors.is_some() as usize
+                + 8 * data.tangents.is_some() as usize;
             top.merged[k]
                 .append(&data, &xf, &item.xf64, &part_objects)
                 .map_err(|e| self.mesh_oom(item.o, path, e))?;

@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 pub mod cli;
 pub mod fixtures;
+pub mod gltf_quad;
 #[allow(unused_imports)]
 pub use cli::*;
 #[allow(unused_imports)]
