@@ -61,17 +61,7 @@ impl Sphere {
         let local = o + d * t - self.center;
         let n_local = local.normalize_or(Vec3A::Z);
         let p_local = self.center + n_local * self.radius;
-        let phi = n_local.y.atan2(n_local.x);
-        let phi = if phi < 0.0 {
-            phi + std::f32::consts::TAU
-        } else {
-            phi
-        };
-        let theta = n_local.z.clamp(-1.0, 1.0).acos();
-        let uv = glam::Vec2::new(
-            phi / std::f32::consts::TAU,
-            1.0 - theta / std::f32::consts::PI,
-        );
+        let uv = uv_of(n_local);
         match &self.transform {
             Some(m) => {
                 let n = m.1.matrix3.transpose() * n_local;
@@ -121,6 +111,23 @@ pub fn transform_aabb(m: &Affine3A, b: &Aabb) -> Aabb {
         out.extend(m.transform_point3a(c));
     }
     out
+}
+
+/// The UV of the point of a sphere with unit normal `n_local` (in the sphere's own frame):
+/// u = φ/2π counter-clockwise seen from +z, v = 1 at the +z pole and 0 at the −z pole.
+#[inline]
+pub fn uv_of(n_local: Vec3A) -> glam::Vec2 {
+    let phi = n_local.y.atan2(n_local.x);
+    let phi = if phi < 0.0 {
+        phi + std::f32::consts::TAU
+    } else {
+        phi
+    };
+    let theta = n_local.z.clamp(-1.0, 1.0).acos();
+    glam::Vec2::new(
+        phi / std::f32::consts::TAU,
+        1.0 - theta / std::f32::consts::PI,
+    )
 }
 
 #[cfg(test)]

@@ -44,6 +44,7 @@ pub struct GltfMaterial {
     pub normal_texture: Option<(TexRef, f32)>,
     /// Emitted radiance: `emissiveFactor` × `emissive_strength`.
     pub emissive: [f32; 3],
+    /// Multiplies `emissive` (sRGB).
     pub emissive_texture: Option<TexRef>,
     pub specular: f32,
     pub specular_color: [f32; 3],
@@ -127,9 +128,6 @@ pub fn read_material(
     });
     if m.occlusion_texture().is_some() {
         warn("occlusionTexture is ignored (a path tracer computes occlusion)");
-    }
-    if emissive_texture.is_some() {
-        warn("emissiveTexture is not read yet: the primitive emits emissiveFactor uniformly");
     }
     let strength = m.emissive_strength().unwrap_or(1.0);
     let (specular, specular_color) = match m.specular() {

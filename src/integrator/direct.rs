@@ -45,7 +45,7 @@ pub fn sides_agree(ng: Vec3, wo_world: Vec3, wi_world: Vec3, wo_z: f32, wi_z: f3
 pub fn emitted(scene: &Scene, hit: &SurfaceHit, w: Vec3) -> Option<(u32, Rgb)> {
     let li = scene.objects[hit.object as usize].light?;
     match &scene.lights[li as usize] {
-        Light::Area(a) => Some((li, a.emitted(hit.ng, w))),
+        Light::Area(a) => Some((li, a.emitted(hit.ng, w, hit.uv, hit.p))),
         Light::Point(_) | Light::Spot(_) | Light::Directional(_) | Light::Environment(_) => None,
     }
 }

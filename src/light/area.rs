@@ -11,10 +11,20 @@
 //! emission = [17, 12, 4]   # radiance
 //! two_sided = false        # emit from the front face only (default)
 //! samples = 16             # Whitted light samples per shading point
+//! emission_map = "glow"    # optional: a texture (sRGB) that multiplies the emission
 //! ```
+//!
+//! With an `emission_map` the radiance at a point is `emission × map(uv)`, the map looked up
+//! at the surface's UV: where a ray hits the light and where next-event estimation samples it
+//! (the sample's UV comes with its point), so both estimators see the same radiance and MIS
+//! stays unbiased. The sampling density stays uniform by area; only the light's power, which
+//! picks lights, uses the map's mean over the surface (estimated from a fixed 8×8 grid of
+//! surface points: any positive estimate keeps the pick unbiased, since the same probability
+//! weighs both estimators). An emitter without a map evaluates no texture.
 use super::{Distribution1D, LightSample};
 use crate::math::Rgb;
 use crate::math::sampling::{uniform_sphere, uniform_triangle};
+use crate::texture::Texture;
 use glam::{Vec2, Vec3};
 
 /// The emitting surface, in world space.
@@ -33,13 +43,18 @@ pub enum EmitterShape {
     Triangles {
         tris: Vec<[Vec3; 3]>,
         pick: Distribution1D,
+        /// The UVs of each triangle's corners, in the order of `tris` (empty unless the light
+        /// has an emission map).
+        uvs: Vec<[Vec2; 3]>,
     },
 }
 
-/// A diffuse emitter of constant radiance.
+/// A diffuse emitter of constant radiance, or of radiance times a texture.
 pub struct AreaLight {
     pub shape: EmitterShape,
     pub radiance: Rgb,
+    /// The emission map, if any, and its mean over the surface (for the power).
+    map: Option<Box<(Texture, Rgb)>>,
     pub two_sided: bool,
     pub samples: u32,
     pub area: f32,
@@ -68,6 +83,7 @@ impl AreaLight {
         (area.is_normal()).then_some(AreaLight {
             shape,
             radiance,
+            map: None,
             two_sided,
             samples: samples.max(1),
             area,
@@ -75,11 +91,39 @@ impl AreaLight {
         })
     }
 
-    /// Radiance leaving the light at a point with normal `n` towards `w` (unit).
+    /// The light with emission map `map`: its radiance at a point is `radiance ×
+    /// map(uv, p)`. A mesh's shape must carry its triangles' UVs.
+    pub fn with_map(mut self, map: Texture) -> Self {
+        // The mean over the surface, from the points of an 8×8 grid of sample squares.
+        const GRID: u32 = 8;
+        let mut sum = Rgb::ZERO;
+        for k in 0..GRID * GRID {
+            let u = Vec2::new(
+                ((k % GRID) as f32 + 0.5) / GRID as f32,
+                ((k / GRID) as f32 + 0.5) / GRID as f32,
+            );
+            let (p, _, uv) = self.sample_point(u, true);
+            sum += map.eval(uv, p);
+        }
+        let mean = sum / (GRID * GRID) as f32;
+        self.map = Some(Box::new((map, mean)));
+        self
+    }
+
+    /// Whether the light has an emission map.
+    pub fn has_map(&self) -> bool {
+        self.map.is_some()
+    }
+
+    /// Radiance leaving the light at a point `p` with normal `n` and surface coordinates `uv`
+    /// towards `w` (unit).
     #[inline]
-    pub fn emitted(&self, n: Vec3, w: Vec3) -> Rgb {
+    pub fn emitted(&self, n: Vec3, w: Vec3, uv: Vec2, p: Vec3) -> Rgb {
         if self.two_sided || n.dot(w) > 0.0 {
-            self.radiance
+            match &self.map {
+                None => self.radiance,
+                Some(m) => self.radiance * m.0.eval(uv, p),
+            }
         } else {
             Rgb::ZERO
         }
@@ -87,29 +131,44 @@ impl AreaLight {
 
     pub fn power(&self) -> f32 {
         let sides = if self.two_sided { 2.0 } else { 1.0 };
-        sides * std::f32::consts::PI * self.area * self.radiance.element_sum() / 3.0
+        let radiance = match &self.map {
+            None => self.radiance,
+            Some(m) => self.radiance * m.1,
+        };
+        sides * std::f32::consts::PI * self.area * radiance.element_sum() / 3.0
     }
 
-    /// A uniform point on the surface and its normal.
+    /// A uniform point on the surface, its normal and (with `want_uv`, else zero) its UV as a
+    /// ray hitting it there sees it.
     #[inline]
-    fn sample_point(&self, u: Vec2) -> (Vec3, Vec3) {
+    fn sample_point(&self, u: Vec2, want_uv: bool) -> (Vec3, Vec3, Vec2) {
         match &self.shape {
             EmitterShape::Quad {
                 corner,
                 edge_u,
                 edge_v,
                 n,
-            } => (*corner + *edge_u * u.x + *edge_v * u.y, *n),
+            } => (*corner + *edge_u * u.x + *edge_v * u.y, *n, u),
             EmitterShape::Sphere { center, radius } => {
                 let n = uniform_sphere(u);
-                (*center + n * *radius, n)
+                let uv = if want_uv {
+                    crate::geometry::sphere::uv_of(n.into())
+                } else {
+                    Vec2::ZERO
+                };
+                (*center + n * *radius, n, uv)
             }
-            EmitterShape::Triangles { tris, pick } => {
+            EmitterShape::Triangles { tris, pick, uvs } => {
                 let (i, _, ux) = pick.sample(u.x);
                 let t = &tris[i];
                 let b = uniform_triangle(Vec2::new(ux, u.y));
-                let p = t[0] * (1.0 - b.x - b.y) + t[1] * b.x + t[2] * b.y;
-                (p, self.tri_normals[i])
+                let b0 = 1.0 - b.x - b.y;
+                let p = t[0] * b0 + t[1] * b.x + t[2] * b.y;
+                let uv = match uvs.get(i) {
+                    Some(c) if want_uv => c[0] * b0 + c[1] * b.x + c[2] * b.y,
+                    _ => Vec2::ZERO,
+                };
+                (p, self.tri_normals[i], uv)
             }
         }
     }
@@ -117,7 +176,7 @@ impl AreaLight {
     /// Samples a point uniformly by area and converts its density to solid angle at `p_ref`.
     #[inline]
     pub fn sample(&self, p_ref: Vec3, u: Vec2) -> Option<LightSample> {
-        let (p, n) = self.sample_point(u);
+        let (p, n, uv) = self.sample_point(u, self.map.is_some());
         let d = p - p_ref;
         let d2 = d.length_squared();
         if d2 <= 0.0 || d2.is_nan() {
@@ -126,7 +185,7 @@ impl AreaLight {
         let dist = d2.sqrt();
         let wi = d / dist;
         let cos_l = n.dot(-wi);
-        let li = self.emitted(n, -wi);
+        let li = self.emitted(n, -wi, uv, p);
         if li == Rgb::ZERO || cos_l == 0.0 {
             return None;
         }

@@ -164,7 +164,17 @@ fn mesh() -> AreaLight {
             .map(|t: &[Vec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]).length()),
     )
     .unwrap();
-    AreaLight::new(EmitterShape::Triangles { tris, pick }, Rgb::ONE, false, 1).unwrap()
+    AreaLight::new(
+        EmitterShape::Triangles {
+            tris,
+            pick,
+            uvs: Vec::new(),
+        },
+        Rgb::ONE,
+        false,
+        1,
+    )
+    .unwrap()
 }
 
 #[test]

@@ -267,6 +267,8 @@ pub struct ObjectDesc {
     pub material: Option<String>,
     /// Emitted radiance: makes the object an area light.
     pub emission: Option<[f32; 3]>,
+    /// A `[textures]` name (sRGB) multiplying `emission` at the surface's UV.
+    pub emission_map: Option<String>,
     /// Emit from both faces (default: the front face only).
     pub two_sided: Option<bool>,
     /// Light samples per shading point for the Whitted integrator (default 1).

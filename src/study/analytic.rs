@@ -134,7 +134,7 @@ impl ClosedForm<'_> {
         if let Some(li) = object.light
             && let Light::Area(a) = &self.scene.lights[li as usize]
         {
-            return Ok(dv(a.emitted(hit.ng, -d)));
+            return Ok(dv(a.emitted(hit.ng, -d, hit.uv, hit.p)));
         }
         let rho = match self.scene.material_at(hit) {
             Material::Diffuse(m) => dv(m.albedo),

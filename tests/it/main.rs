@@ -13,6 +13,7 @@ mod confinement;
 mod converge;
 mod cornell_golden;
 mod distributed;
+mod emission_maps;
 mod error_tracking;
 mod faults;
 #[cfg(feature = "fuzzing")]

@@ -2,7 +2,9 @@
 //! other stages run: each placed mesh group becomes a mesh object whose triangles name their
 //! materials, each glTF material a scene material (unless the scene defines one of that name,
 //! which then overrides it, as for `.mtl` materials), each texture a scene texture and each
-//! punctual light a scene light. The expanded items keep the glTF object's line, so that a later
+//! punctual light a scene light. An emissive primitive is an emitting mesh object of its own:
+//! `emission` is the material's `emissiveFactor` × `KHR_materials_emissive_strength`, and its
+//! `emissiveTexture` (sRGB) is the object's `emission_map`. The expanded items keep the glTF object's line, so that a later
 //! error names it.
 //!
 //! The meshes and the images inside the glTF (a `.glb`'s buffer views, `data:` URIs) are
@@ -99,6 +101,7 @@ pub fn expand(
             None => DAffine3::IDENTITY,
         };
         let mut ctx = Ctx {
+            emission_maps: BTreeMap::new(),
             dir: parsed.dir().to_path_buf(),
             span: span.clone(),
             g: &g,
@@ -124,6 +127,7 @@ fn check_keys(od: &ObjectDesc) -> Result<(), String> {
     let present = [
         ("material", od.material.is_some()),
         ("emission", od.emission.is_some()),
+        ("emission_map", od.emission_map.is_some()),
         ("two_sided", od.two_sided.is_some()),
         ("samples", od.samples.is_some()),
         ("center", od.center.is_some()),
@@ -151,6 +155,8 @@ struct Ctx<'a> {
     /// The object's own transform, after the node's.
     xf: DAffine3,
     out: &'a mut Expanded,
+    /// The scene texture of each emissive material's `emissiveTexture`, by material index.
+    emission_maps: BTreeMap<usize, String>,
 }
 
 impl Ctx<'_> {
@@ -175,6 +181,10 @@ impl Ctx<'_> {
             .collect();
         for &i in &used {
             let m = &self.g.materials[i];
+            if let (true, Some(tex)) = (m.emits(), &m.emissive_texture) {
+                let name = self.texture(tex, &[1.0; 3], desc)?;
+                self.emission_maps.insert(i, name);
+            }
             if desc.materials.contains_key(&m.name) {
                 continue;
             }
@@ -349,6 +359,18 @@ impl Ctx<'_> {
                     );
                     t.insert("two_sided".into(), two.into());
                     self.out.lights = true;
+                    let material = grp.materials.first();
+                    if let Some(map) = material.and_then(|m| self.emission_maps.get(m)) {
+                        if grp.data.uvs.is_some() {
+                            t.insert("emission_map".into(), map.clone().into());
+                        } else {
+                            self.out.warnings.push(format!(
+                                "{}: {}: emissiveTexture needs TEXCOORD_0, which the primitive lacks: it emits emissiveFactor uniformly",
+                                self.g.path.display(),
+                                grp.pointer
+                            ));
+                        }
+                    }
                 }
                 let mut od = ObjectDesc::deserialize(toml::Value::Table(t))
                     .map_err(|e| format!("glTF mesh {}: {e}", grp.pointer))?;

@@ -15,25 +15,42 @@ use toml::Spanned;
 impl Builder<'_> {
     /// The render-space triangles of emissive mesh `data` placed by `xf` (`xf64` unrounded,
     /// which places the vertices), each facing the side that the hit's front face is (so the
-    /// light's sampled side matches).
+    /// light's sampled side matches); with `mapped` (an emission map) also their corners' UVs,
+    /// swapped with the corners, which the mesh must have.
     pub(super) fn triangle_emitter(
         &self,
         o: &Spanned<ObjectDesc>,
         data: &MeshData,
         xf: &Affine3A,
         xf64: &DAffine3,
+        mapped: bool,
     ) -> Result<EmitterShape, SceneError> {
         let nt = xf.inverse().matrix3.transpose();
+        let mesh_uvs = match (&data.uvs, mapped) {
+            (_, false) => None,
+            (Some(uvs), true) => Some(uvs),
+            (None, true) => {
+                return Err(self.err(
+                    o,
+                    "`emission_map` needs texture coordinates, and this mesh has none",
+                ));
+            }
+        };
+        let mut uvs = Vec::new();
         let tris: Vec<[Vec3; 3]> = data
             .triangles
             .iter()
             .map(|t| {
+                let mut c = mesh_uvs.map(|m| t.map(|k| m[k as usize]));
                 let mut v = t.map(|k| {
                     xf64.transform_point3(data.positions[k as usize].as_dvec3())
                         .as_vec3()
                 });
                 if xf.matrix3.determinant() < 0.0 {
                     v.swap(1, 2);
+                    if let Some(c) = &mut c {
+                        c.swap(1, 2);
+                    }
                 }
                 // With vertex normals the front face follows them (as in Scene::intersect),
                 // so the light's sampled side must too.
@@ -42,8 +59,12 @@ impl Builder<'_> {
                     let avg = Vec3::from(nt * Vec3A::from(avg));
                     if (v[1] - v[0]).cross(v[2] - v[0]).dot(avg) < 0.0 {
                         v.swap(1, 2);
+                        if let Some(c) = &mut c {
+                            c.swap(1, 2);
+                        }
                     }
                 }
+                uvs.extend(c);
                 v
             })
             .collect();
@@ -52,7 +73,7 @@ impl Builder<'_> {
                 .map(|t| (t[1] - t[0]).cross(t[2] - t[0]).length()),
         )
         .ok_or_else(|| self.err(o, "an emissive mesh needs triangles with area"))?;
-        Ok(EmitterShape::Triangles { tris, pick })
+        Ok(EmitterShape::Triangles { tris, pick, uvs })
     }
 
     /// Appends the scene's `[[lights]]` (point, spot and directional) to `lights`, in listed

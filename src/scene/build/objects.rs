@@ -45,6 +45,8 @@ struct Item<'o> {
     xf64: DAffine3,
     /// Whether its emission is positive somewhere.
     emits: bool,
+    /// Its emission map, a texture index.
+    emission_map: Option<u32>,
 }
 
 impl Builder<'_> {
@@ -58,11 +60,12 @@ impl Builder<'_> {
     ) -> Result<TopLevel, SceneError> {
         let mut top = TopLevel::default();
         let objects = self.parsed.desc.objects.iter().zip(&meshes.of_object);
-        for ((o, path), mats) in objects.zip(materials) {
+        for (k, ((o, path), mats)) in objects.zip(materials).enumerate() {
             self.object(
                 o,
                 path.as_deref(),
                 mats,
+                palette.emission_maps[k],
                 palette,
                 &mut meshes.slots,
                 &mut top,
@@ -78,6 +81,7 @@ impl Builder<'_> {
         o: &Spanned<ObjectDesc>,
         mesh: Option<&Path>,
         mats: &[u32],
+        emission_map: Option<u32>,
         palette: &Palette,
         slots: &mut BTreeMap<PathBuf, MeshSlot>,
         top: &mut TopLevel,
@@ -104,6 +108,7 @@ impl Builder<'_> {
             xf,
             xf64,
             emits: emission.is_some_and(|e| e.max_element() > 0.0),
+            emission_map,
         };
         let emitter = match od.kind {
             ShapeKind::Sphere => {
@@ -127,8 +132,11 @@ impl Builder<'_> {
             Some(shape) => {
                 let two_sided = od.two_sided.unwrap_or(false);
                 let samples = od.samples.unwrap_or(1);
-                let l = AreaLight::new(shape, emission.expect("emits"), two_sided, samples)
+                let mut l = AreaLight::new(shape, emission.expect("emits"), two_sided, samples)
                     .ok_or_else(|| self.err(o, "an emitter needs a surface with area"))?;
+                if let Some(t) = item.emission_map {
+                    l = l.with_map(palette.textures[t as usize].clone());
+                }
                 top.lights.push(Light::Area(l));
                 info.area_lights += 1;
                 Some(top.lights.len() as u32 - 1)
@@ -299,7 +307,8 @@ impl Builder<'_> {
                 .as_ref()
                 .or_else(|| top.shared.get(path).map(|m| &m.data))
                 .expect("loaded");
-            emitter = Some(self.triangle_emitter(item.o, data, &xf, &item.xf64)?);
+            let mapped = item.emission_map.is_some();
+            emitter = Some(self.triangle_emitter(item.o, data, &xf, &item.xf64, mapped)?);
         }
         if slot.users > 1 {
             let mesh = match top.shared.get(path) {
@@ -383,10 +392,12 @@ impl Builder<'_> {
                 format!("key `{key}` does not apply to a {}", d.kind.name()),
             ));
         }
-        if d.emission.is_none() && (d.two_sided.is_some() || d.samples.is_some()) {
+        if d.emission.is_none()
+            && (d.two_sided.is_some() || d.samples.is_some() || d.emission_map.is_some())
+        {
             return Err(self.err(
                 o,
-                "`two_sided` and `samples` apply only to emitters (objects with `emission`)",
+                "`two_sided`, `samples` and `emission_map` apply only to emitters (objects with `emission`)",
             ));
         }
         Ok(())

@@ -31,6 +31,8 @@ pub(super) struct Palette {
     pub metallic_roughness_of: Vec<Option<u32>>,
     /// Per material: its coverage (alpha-cut surfaces).
     pub alpha: Vec<Option<AlphaCut>>,
+    /// Per scene object: the texture its `emission_map` names (sRGB), if any.
+    pub emission_maps: Vec<Option<u32>>,
     pub textures: Vec<Texture>,
     scene_ids: BTreeMap<String, u32>,
     library_ids: BTreeMap<(PathBuf, String), u32>,
@@ -116,6 +118,19 @@ impl Builder<'_> {
                 }
             };
             per_object.push(ids);
+            // Without `emission` the key is refused when the object is placed.
+            let emission_map = match (&od.emission_map, od.emission) {
+                (None, _) | (_, None) => None,
+                (Some(t), Some(_)) => Some(self.texture(
+                    t,
+                    ColorSpace::Srgb,
+                    o,
+                    &mut pal.texture_ids,
+                    &mut pal.textures,
+                    info,
+                )?),
+            };
+            pal.emission_maps.push(emission_map);
         }
         Ok((pal, per_object))
     }
