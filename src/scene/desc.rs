@@ -139,6 +139,9 @@ pub struct MaterialDesc {
     pub two_sided: Option<bool>,
     /// A tangent-space normal map: the name of an image texture, read as linear data.
     pub normal_map: Option<String>,
+    /// The normal map's strength (glTF's `normalTexture.scale`): the map's tangent-space x and
+    /// y are multiplied by it before normalising; default 1.
+    pub normal_scale: Option<f32>,
     /// A bump map: the name of any texture, whose luminance is the height.
     pub bump: Option<String>,
     /// Height per unit of UV (image and checker) or of world space (noise); default 1.
@@ -264,6 +267,8 @@ pub struct ObjectDesc {
     pub material: Option<String>,
     /// Emitted radiance: makes the object an area light.
     pub emission: Option<[f32; 3]>,
+    /// A `[textures]` name (sRGB) multiplying `emission` at the surface's UV.
+    pub emission_map: Option<String>,
     /// Emit from both faces (default: the front face only).
     pub two_sided: Option<bool>,
     /// Light samples per shading point for the Whitted integrator (default 1).

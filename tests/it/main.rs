@@ -13,12 +13,14 @@ mod confinement;
 mod converge;
 mod cornell_golden;
 mod distributed;
+mod emission_maps;
 mod error_tracking;
 mod faults;
 #[cfg(feature = "fuzzing")]
 mod fuzz_corpus;
 mod geometry;
 mod gltf;
+mod gltf_normal_maps;
 mod hostile_peer;
 mod image_io;
 mod integrators;
