@@ -5,7 +5,7 @@
 #
 # 1. `sbatch slurm/render.sbatch` a small Cornell render (3 ranks, srun --mpi=pmix), waits for
 #    it (bounded) and compares the image byte for byte with a local render; then the same
-#    with LAUNCHER=mpirun.
+#    with LAUNCHER=mpirun, and scenes/cornell.gltf (a glTF file) with srun.
 # 2. Submits a longer render, sends its batch script SIGUSR1 (`scancel --batch
 #    --signal=USR1`) once a checkpoint exists, and checks that the job checkpointed, was
 #    requeued, resumed, and wrote the same bytes as a local render.
@@ -149,6 +149,15 @@ for launcher in srun mpirun; do
   cmp "$W/local.exr" "$W/mpi-$launcher.exr" || fail "the $launcher image differs from the local one"
   echo "test-slurm: $launcher image identical to the local render (job $id)"
 done
+
+log "1b. render.sbatch of a glTF scene (scenes/cornell.gltf), 3 ranks with srun"
+"$BIN" render scenes/cornell.gltf "${ARGS[@]}" --quiet -o "$W/local-gltf.exr" 2>/dev/null
+id=$(DISTRAY=$BIN sbatch --parsable -N 1 -n 3 --overcommit --chdir="$ROOT" \
+  --output="$W/distray-%j.log" slurm/render.sbatch scenes/cornell.gltf "$W/mpi-gltf.exr" \
+  "${ARGS[@]}" --threads 1)
+wait_job "$id" 120
+cmp "$W/local-gltf.exr" "$W/mpi-gltf.exr" || fail "the glTF image differs from the local one"
+echo "test-slurm: glTF image identical to the local render (job $id)"
 
 log "2. checkpoint on SIGUSR1, requeue, resume"
 LONG=(--size 96x96 --spp 768)
