@@ -200,7 +200,11 @@ pub fn serve<T: ServerTransport>(
         server.departed.push(p.finish_stats(first, end));
     }
     server.departed.sort_by(|a, b| a.name.cmp(&b.name));
-    report.threads = server.departed.iter().map(|w| w.threads as usize).sum();
+    // As the doc says: the threads of the workers that took part (did a task).
+    report.threads = (server.departed.iter())
+        .filter(|w| w.tasks > 0)
+        .map(|w| w.threads as usize)
+        .sum();
     report.workers = server.departed;
     let took_part = report.workers.iter().filter(|w| w.tasks > 0).count();
     report.ranks = server.transport.ranks().unwrap_or(1 + took_part);
