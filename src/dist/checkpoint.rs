@@ -21,7 +21,7 @@
 //! `FILE`, fsynced, renamed over it, the directory fsynced), so a crash while writing leaves
 //! the previous checkpoint whole. Reading checks every length and the checksum before it trusts a byte.
 use super::protocol::{self, Load, Message};
-use super::wire::{Reader, Writer};
+use super::wire::Reader;
 use crate::os::alloc::{self, OutOfMemory};
 use crate::render::Film;
 use crate::render::film::PixelSum;
@@ -103,12 +103,16 @@ pub struct Checkpointer<'a> {
     draining: bool,
     /// A periodic checkpoint being written in the background.
     writing: Option<JoinHandle<Result<Wrote, CheckpointError>>>,
+    /// The last checkpoint written in the background, whose buffers the next snapshot
+    /// reuses: copying into memory already touched costs no page faults.
+    spare: Option<Checkpoint>,
 }
 
 /// A checkpoint on disk: its size and how long its copy, encoding and write took.
 struct Wrote {
     bytes: u64,
     seconds: f64,
+    spare: Checkpoint,
 }
 
 /// A checkpoint written at once, that the render may stop on: where it is, and the share of
@@ -126,6 +130,7 @@ impl<'a> Checkpointer<'a> {
             next: None,
             draining: false,
             writing: None,
+            spare: None,
         }
     }
 
@@ -154,7 +159,7 @@ impl<'a> Checkpointer<'a> {
     pub fn after_event(
         &mut self,
         first_ready: Option<Instant>,
-        snapshot: impl FnOnce() -> Result<Checkpoint, CheckpointError>,
+        snapshot: impl FnOnce(Option<Checkpoint>) -> Result<Checkpoint, CheckpointError>,
     ) -> Result<(), CheckpointError> {
         if self.draining {
             return Ok(());
@@ -192,17 +197,18 @@ impl<'a> Checkpointer<'a> {
     /// order.
     fn write_in_background(
         &mut self,
-        snapshot: impl FnOnce() -> Result<Checkpoint, CheckpointError>,
+        snapshot: impl FnOnce(Option<Checkpoint>) -> Result<Checkpoint, CheckpointError>,
     ) -> Result<(), CheckpointError> {
         self.finish()?;
         let started = Instant::now();
-        let ck = snapshot()?;
+        let ck = snapshot(self.spare.take())?;
         let path = self.plan.path.clone();
         self.writing = Some(std::thread::spawn(move || {
             let bytes = ck.write(&path)?;
             Ok(Wrote {
                 bytes,
                 seconds: started.elapsed().as_secs_f64(),
+                spare: ck,
             })
         }));
         Ok(())
@@ -211,11 +217,11 @@ impl<'a> Checkpointer<'a> {
     /// Writes a checkpoint now, after any background one.
     pub fn write_now(
         &mut self,
-        snapshot: impl FnOnce() -> Result<Checkpoint, CheckpointError>,
+        snapshot: impl FnOnce(Option<Checkpoint>) -> Result<Checkpoint, CheckpointError>,
     ) -> Result<Written, CheckpointError> {
         self.finish()?;
         let started = Instant::now();
-        let ck = snapshot()?;
+        let ck = snapshot(self.spare.take())?;
         let bytes = ck.write(&self.plan.path)?;
         (self.plan.on_write)(started.elapsed().as_secs_f64(), bytes);
         Ok(Written {
@@ -231,60 +237,77 @@ impl<'a> Checkpointer<'a> {
                 .join()
                 .expect("the checkpoint writer does not panic")?;
             (self.plan.on_write)(w.seconds, w.bytes);
+            self.spare = Some(w.spare);
         }
         Ok(())
     }
 }
 
 impl Checkpoint {
-    /// The file's bytes.
+    /// The file's bytes (what [`Checkpoint::write_to`] streams), for tests and tools.
     pub fn encode(&self) -> Result<Vec<u8>, OutOfMemory> {
-        let film_bytes = self.film.pixels.len() * 48;
-        let mut w = Writer {
-            bytes: alloc::try_with_capacity(film_bytes + self.done.len() / 8 + 4096, || {
+        let mut out = std::io::Cursor::new(alloc::try_with_capacity(
+            HEADER + self.film.pixels.len() * 48 + self.done.len() / 8 + 4096,
+            || {
                 format!(
                     "the checkpoint of a {}×{} film",
                     self.film.width, self.film.height
                 )
-            })?,
+            },
+        )?);
+        self.write_to(&mut out)
+            .expect("writing to memory that is already reserved does not fail");
+        Ok(out.into_inner())
+    }
+
+    /// Streams the file to `out`, which must start empty, and returns its size. The body is
+    /// encoded in small chunks, checksummed as it goes, and the header's length and checksum
+    /// are written last (by seeking back), so no copy of the film is made on the way.
+    pub fn write_to<W: std::io::Write + std::io::Seek>(&self, out: &mut W) -> std::io::Result<u64> {
+        use std::io::{SeekFrom, Write};
+        let start = out.stream_position()?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 20, &mut *out);
+        w.write_all(MAGIC)?;
+        w.write_all(&FORMAT.to_le_bytes())?;
+        w.write_all(&[0; 12])?; // the body's length and CRC-32, filled in below
+        let mut body = Body {
+            out: w,
+            crc: crc32fast::Hasher::new(),
+            len: 0,
+            chunk: Vec::with_capacity(1 << 16),
         };
         let load = Message::Load(Box::new(self.load.clone())).encode();
-        w.u64(load.len() as u64);
-        w.raw(&load);
-        w.u32(self.pass_ends.len() as u32);
+        body.put(&(load.len() as u64).to_le_bytes())?;
+        body.put(&load)?;
+        body.put(&(self.pass_ends.len() as u32).to_le_bytes())?;
         for &e in &self.pass_ends {
-            w.u32(e);
+            body.put(&e.to_le_bytes())?;
         }
-        w.u32(self.pass);
-        w.u32(self.film.width);
-        w.u32(self.film.height);
-        let mut bits = vec![0u8; self.done.len().div_ceil(8)];
-        for (i, _) in self.done.iter().enumerate().filter(|(_, d)| **d) {
-            bits[i / 8] |= 1 << (i % 8);
+        for v in [self.pass, self.film.width, self.film.height] {
+            body.put(&v.to_le_bytes())?;
         }
-        w.raw(&bits);
+        for bits in self.done.chunks(8) {
+            let byte = (bits.iter().enumerate()).fold(0u8, |b, (i, d)| b | (u8::from(*d) << i));
+            body.put(&[byte])?;
+        }
         for p in &self.film.pixels {
             for v in p.sum.iter().chain(&p.sum_sq) {
-                w.f64(*v);
+                body.put(&v.to_le_bytes())?;
             }
         }
-        w.u64(self.rays);
-        w.u64(self.nan_samples);
-        w.u64(self.tasks);
-        w.f64(self.seconds);
-        let body = w.bytes;
-        let mut out = alloc::try_with_capacity(HEADER + body.len(), || {
-            format!(
-                "the checkpoint of a {}×{} film",
-                self.film.width, self.film.height
-            )
-        })?;
-        out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&FORMAT.to_le_bytes());
-        out.extend_from_slice(&(body.len() as u64).to_le_bytes());
-        out.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
-        out.extend_from_slice(&body);
-        Ok(out)
+        for v in [self.rays, self.nan_samples, self.tasks] {
+            body.put(&v.to_le_bytes())?;
+        }
+        body.put(&self.seconds.to_le_bytes())?;
+        let (len, crc, mut w) = body.finish()?;
+        w.flush()?;
+        drop(w);
+        let end = out.stream_position()?;
+        out.seek(SeekFrom::Start(start + 14))?;
+        out.write_all(&len.to_le_bytes())?;
+        out.write_all(&crc.to_le_bytes())?;
+        out.seek(SeekFrom::Start(end))?;
+        Ok(end - start)
     }
 
     /// Parses a checkpoint file's bytes; `path` is for messages.
@@ -419,17 +442,16 @@ impl Checkpoint {
 
     /// Writes atomically (see the module doc); returns the file's size.
     pub fn write(&self, path: &Path) -> Result<u64, CheckpointError> {
-        let bytes = self
-            .encode()
-            .map_err(|source| CheckpointError::OutOfMemory {
-                path: path.to_path_buf(),
-                source,
-            })?;
-        crate::os::write_atomically(path, &bytes).map_err(|source| CheckpointError::Write {
+        let mut size = 0;
+        crate::os::atomic::write_atomically_with(path, |f| {
+            size = self.write_to(f)?;
+            Ok(())
+        })
+        .map_err(|source| CheckpointError::Write {
             path: path.to_path_buf(),
             source,
         })?;
-        Ok(bytes.len() as u64)
+        Ok(size)
     }
 
     /// Refuses a checkpoint taken from another render than `load` with `pass_ends`, naming
@@ -497,6 +519,45 @@ impl Checkpoint {
     }
 }
 
+/// A checkpoint body on its way out: gathered in chunks of 64 KiB, each checksummed and
+/// written whole.
+struct Body<W: std::io::Write> {
+    out: W,
+    crc: crc32fast::Hasher,
+    len: u64,
+    chunk: Vec<u8>,
+}
+
+impl<W: std::io::Write> Body<W> {
+    #[inline]
+    fn put(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        if self.chunk.len() + bytes.len() > self.chunk.capacity() {
+            self.flush_chunk()?;
+        }
+        if bytes.len() > self.chunk.capacity() {
+            self.crc.update(bytes);
+            self.len += bytes.len() as u64;
+            return self.out.write_all(bytes);
+        }
+        self.chunk.extend_from_slice(bytes);
+        Ok(())
+    }
+
+    fn flush_chunk(&mut self) -> std::io::Result<()> {
+        self.crc.update(&self.chunk);
+        self.len += self.chunk.len() as u64;
+        self.out.write_all(&self.chunk)?;
+        self.chunk.clear();
+        Ok(())
+    }
+
+    /// The body's length and CRC-32, and the writer.
+    fn finish(mut self) -> std::io::Result<(u64, u32, W)> {
+        self.flush_chunk()?;
+        Ok((self.len, self.crc.finalize(), self.out))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -545,6 +606,33 @@ mod tests {
         let c = sample();
         let bytes = c.encode().unwrap();
         assert_eq!(Checkpoint::decode(Path::new("c"), &bytes).unwrap(), c);
+    }
+
+    /// The streamed file is the encoded bytes, and holds its body's length and CRC-32: a film
+    /// larger than the encoder's chunks, written to disk, reads back equal.
+    #[test]
+    fn the_streamed_file_is_the_encoded_bytes() {
+        let mut c = sample();
+        c.film = Film::new(301, 77).unwrap();
+        (c.load.settings.width, c.load.settings.height) = (301, 77);
+        for (i, p) in c.film.pixels.iter_mut().enumerate() {
+            p.sum = [i as f64, 0.5, -1.0 / (i + 1) as f64];
+            p.sum_sq = [f64::MIN_POSITIVE, i as f64 * 1e300, 3.0];
+        }
+        c.done = (0..301 * 77).map(|i| i % 3 == 0).collect();
+        let dir = crate::os::temp_dir("ckptstream");
+        let path = dir.join("c.ckpt");
+        let size = c.write(&path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(size, bytes.len() as u64);
+        assert!(
+            bytes == c.encode().unwrap(),
+            "the file differs from encode()"
+        );
+        let body = &bytes[HEADER..];
+        assert_eq!(bytes[14..22], (body.len() as u64).to_le_bytes());
+        assert_eq!(bytes[22..26], crc32fast::hash(body).to_le_bytes());
+        assert_eq!(Checkpoint::read(&path).unwrap(), c);
     }
 
     /// Truncated at every byte, and any byte flipped: refused with a message, never a panic.

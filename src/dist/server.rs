@@ -351,14 +351,14 @@ impl<T: ServerTransport> Server<'_, T> {
         &mut self,
         f: impl FnOnce(
             &mut Checkpointer<'_>,
-            &dyn Fn() -> Result<Checkpoint, CheckpointError>,
+            &dyn Fn(Option<Checkpoint>) -> Result<Checkpoint, CheckpointError>,
         ) -> Result<R, CheckpointError>,
     ) -> Result<Option<R>, ServeError> {
         let Some(mut c) = self.checkpointer.take() else {
             return Ok(None);
         };
         let (load, path) = (c.plan().load, c.plan().path.clone());
-        let done = f(&mut c, &|| self.snapshot(load, &path));
+        let done = f(&mut c, &|spare| self.snapshot(load, &path, spare));
         self.checkpointer = Some(c);
         Ok(Some(done?))
     }
@@ -368,19 +368,40 @@ impl<T: ServerTransport> Server<'_, T> {
         self.with_checkpointer(|c, snapshot| c.write_now(snapshot))
     }
 
-    /// The render's state as a checkpoint of `load` (a copy of the film: the render goes on).
-    fn snapshot(&self, load: &Load, path: &std::path::Path) -> Result<Checkpoint, CheckpointError> {
+    /// The render's state as a checkpoint of `load` (a copy of the film: the render goes on),
+    /// in the buffers of `spare`, an earlier snapshot, when it has them.
+    fn snapshot(
+        &self,
+        load: &Load,
+        path: &std::path::Path,
+        spare: Option<Checkpoint>,
+    ) -> Result<Checkpoint, CheckpointError> {
         let seconds = self.first_ready.map_or(0.0, |t| t.elapsed().as_secs_f64());
         let oom = |source| CheckpointError::OutOfMemory {
             path: path.to_path_buf(),
             source,
         };
-        let film = self.film.try_clone().map_err(oom)?;
-        let mut done = alloc::try_with_capacity(self.done.len(), || {
-            format!("a copy of {} pixels' done flags", self.done.len())
-        })
-        .map_err(oom)?;
-        done.extend_from_slice(&self.done);
+        let (film, done) = match spare {
+            Some(mut s)
+                if s.film.pixels.len() == self.film.pixels.len()
+                    && s.done.len() == self.done.len() =>
+            {
+                s.film.pixels.copy_from_slice(&self.film.pixels);
+                s.film.width = self.film.width;
+                s.film.height = self.film.height;
+                s.done.copy_from_slice(&self.done);
+                (s.film, s.done)
+            }
+            _ => {
+                let film = self.film.try_clone().map_err(oom)?;
+                let mut done = alloc::try_with_capacity(self.done.len(), || {
+                    format!("a copy of {} pixels' done flags", self.done.len())
+                })
+                .map_err(oom)?;
+                done.extend_from_slice(&self.done);
+                (film, done)
+            }
+        };
         Ok(Checkpoint {
             load: load.clone(),
             pass_ends: self.pass_ends.clone(),

@@ -20,6 +20,15 @@ static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 /// # Errors
 /// `path` has no file name, or creating, writing, syncing or renaming fails.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_atomically_with(path, |f| f.write_all(bytes))
+}
+
+/// As [`write_atomically`], the contents written by `write` to the (empty) temporary file,
+/// which it may seek in; the file is fsynced and renamed once `write` returns `Ok`.
+pub fn write_atomically_with(
+    path: &Path,
+    write: impl FnOnce(&mut File) -> io::Result<()>,
+) -> io::Result<()> {
     let file_name = path
         .file_name()
         .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "the path has no file name"))?;
@@ -28,10 +37,12 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> io::Result<()> {
         _ => Path::new("."),
     };
     let (tmp_path, mut file) = create_temp(dir, file_name)?;
-    let result = write_and_sync(&mut file, bytes).and_then(|()| {
-        drop(file);
-        fs::rename(&tmp_path, path)
-    });
+    let result = write(&mut file)
+        .and_then(|()| file.sync_all())
+        .and_then(|()| {
+            drop(file);
+            fs::rename(&tmp_path, path)
+        });
     if let Err(e) = result {
         // Best effort: the temporary file must not outlive a failed write.
         let _ = fs::remove_file(&tmp_path);
@@ -63,11 +74,6 @@ fn create_temp(dir: &Path, file_name: &std::ffi::OsStr) -> io::Result<(PathBuf, 
             Err(e) => return Err(e),
         }
     }
-}
-
-fn write_and_sync(file: &mut File, bytes: &[u8]) -> io::Result<()> {
-    file.write_all(bytes)?;
-    file.sync_all()
 }
 
 #[cfg(test)]
