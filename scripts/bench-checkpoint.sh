@@ -8,7 +8,7 @@
 # rate, so that the cost shows above the noise), REPS times each (default 2), and reports the
 # median render seconds of each, the overhead per checkpoint, and that overhead as a share of
 # the default 60 s interval.
-# Usage: scripts/bench-checkpoint.sh [SPP] [EVERY] [REPS]     (about 5 minutes on 2 cores)
+# Usage: [DISTRAY_BIN=PATH] scripts/bench-checkpoint.sh [SPP] [EVERY] [REPS]     (about 5 minutes on 2 cores)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 SPP=${1:-8}
@@ -17,6 +17,8 @@ REPS=${3:-2}
 # shellcheck source=scripts/bench-lib.sh
 . scripts/bench-lib.sh
 bench_build target/bench-checkpoint
+# DISTRAY_BIN=PATH measures another build (an older one, for a before/after).
+BIN=${DISTRAY_BIN:-$BIN}
 render() { # mode rep
   local mode=$1 rep=$2 flags=(--no-checkpoint)
   [ "$mode" = ckpt ] && flags=(--checkpoint-every "$EVERY" --checkpoint "$OUT/frame.ckpt")
