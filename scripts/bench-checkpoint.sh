@@ -37,10 +37,13 @@ import glob, re, statistics, sys
 every, out = float(sys.argv[1]), sys.argv[2]
 none = [float(x) for x in sys.argv[3].split()]
 ckpt = [float(x) for x in sys.argv[4].split()]
-writes, sizes = [], []
+writes, sizes, cpus, copies = [], [], [], []
 for f in glob.glob(f"{out}/ckpt-*.log"):
-    for m in re.finditer(r"checkpoint written in ([0-9.]+) s \(([0-9.]+) MB\)", open(f).read()):
+    text = open(f).read()
+    for m in re.finditer(r"checkpoint written in ([0-9.]+) s \(([0-9.]+) MB(?:; CPU ([0-9.]+) s, the film's copy ([0-9.]+) s)?", text):
         writes.append(float(m.group(1))); sizes.append(float(m.group(2)))
+        if m.group(3):
+            cpus.append(float(m.group(3))); copies.append(float(m.group(4)))
 n = len(writes) / max(1, len(ckpt))
 tn, tc = statistics.median(none), statistics.median(ckpt)
 per = (tc - tn) / n if n else float("nan")
@@ -50,4 +53,13 @@ print(f"render seconds: no checkpoints {tn:.2f} (runs {none}), every {every:g} s
       f"{n:.1f} checkpoints per render")
 print(f"overhead: {100*(tc-tn)/tn:+.2f}% at every {every:g} s; {per:.3f} s per checkpoint, "
       f"{100*per/60:.2f}% of render time at the default 60 s")
+if cpus:
+    # The CPU the render loses, free of the wall-clock noise: per checkpoint, the server's copy
+    # plus the writer's encode and write, out of the 60 s x cores the render has between two.
+    import os
+    cores = os.cpu_count() or 1
+    cpu = statistics.median(cpus)
+    print(f"CPU per checkpoint: {cpu:.3f} s median ({min(cpus):.3f}-{max(cpus):.3f}; the film's copy "
+          f"{statistics.median(copies):.3f} s), {100*cpu/(60*cores):.2f}% of the render's CPU at the default 60 s "
+          f"on {cores} cores")
 PY

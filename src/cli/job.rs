@@ -3,6 +3,7 @@
 use super::args::SettingsArgs;
 use super::stats::RenderStats;
 use crate::dist::Load;
+use crate::dist::checkpoint::WriteCost;
 use crate::dist::hash::{hash_files_named, wire_path};
 use crate::dist::passes::{PassRecord, StopRule};
 use crate::dist::report::{DistReport, TaskRecord};
@@ -235,11 +236,14 @@ impl Job {
                 load,
                 interrupt: interrupt_flag(),
                 resume: self.resume.clone(),
-                on_write: Box::new(move |secs: f64, bytes: u64| {
+                on_write: Box::new(move |c: &WriteCost| {
                     bar2.suspend(|| {
                         eprintln!(
-                            "distray: checkpoint written in {secs:.3} s ({:.1} MB)",
-                            bytes as f64 / 1e6
+                            "distray: checkpoint written in {:.3} s ({:.1} MB; CPU {:.3} s, the film's copy {:.3} s of it)",
+                            c.seconds,
+                            c.bytes as f64 / 1e6,
+                            c.cpu_seconds,
+                            c.copy_cpu_seconds
                         )
                     });
                 }),
@@ -315,7 +319,7 @@ struct WatchCheckpoint {
     load: Load,
     interrupt: std::sync::Arc<std::sync::atomic::AtomicBool>,
     resume: Option<crate::dist::checkpoint::Checkpoint>,
-    on_write: Box<dyn Fn(f64, u64)>,
+    on_write: Box<dyn Fn(&WriteCost)>,
 }
 
 impl Watch {

@@ -23,6 +23,7 @@
 use super::protocol::{self, Load, Message};
 use super::wire::Reader;
 use crate::os::alloc::{self, OutOfMemory};
+use crate::os::host;
 use crate::render::Film;
 use crate::render::film::PixelSum;
 use std::path::{Path, PathBuf};
@@ -84,8 +85,8 @@ pub struct CheckpointPlan<'a> {
     pub interrupt: &'a AtomicBool,
     /// A checkpoint to go on from, already checked against this render.
     pub resume: Option<Checkpoint>,
-    /// Called with each checkpoint's write time in seconds and its size in bytes.
-    pub on_write: &'a dyn Fn(f64, u64),
+    /// Called with what each checkpoint cost.
+    pub on_write: &'a dyn Fn(&WriteCost),
 }
 
 /// How often the server loop wakes, at most, when it has checkpoints to write on a signal
@@ -108,10 +109,20 @@ pub struct Checkpointer<'a> {
     spare: Option<Checkpoint>,
 }
 
-/// A checkpoint on disk: its size and how long its copy, encoding and write took.
+/// What a checkpoint cost: its size, the wall time of its copy, encoding, write and fsync,
+/// and the CPU time it took from the render: the server thread's copy of the film plus the
+/// writer thread's encoding and write (waiting for the disk costs no CPU).
+#[derive(Clone, Copy, Debug)]
+pub struct WriteCost {
+    pub bytes: u64,
+    pub seconds: f64,
+    pub copy_cpu_seconds: f64,
+    pub cpu_seconds: f64,
+}
+
+/// A checkpoint written in the background: its cost, and its buffers for the next one.
 struct Wrote {
-    bytes: u64,
-    seconds: f64,
+    cost: WriteCost,
     spare: Checkpoint,
 }
 
@@ -201,13 +212,20 @@ impl<'a> Checkpointer<'a> {
     ) -> Result<(), CheckpointError> {
         self.finish()?;
         let started = Instant::now();
+        let cpu = host::thread_seconds();
         let ck = snapshot(self.spare.take())?;
+        let copy_cpu_seconds = host::thread_seconds() - cpu;
         let path = self.plan.path.clone();
         self.writing = Some(std::thread::spawn(move || {
+            let cpu = host::thread_seconds();
             let bytes = ck.write(&path)?;
             Ok(Wrote {
-                bytes,
-                seconds: started.elapsed().as_secs_f64(),
+                cost: WriteCost {
+                    bytes,
+                    seconds: started.elapsed().as_secs_f64(),
+                    copy_cpu_seconds,
+                    cpu_seconds: copy_cpu_seconds + host::thread_seconds() - cpu,
+                },
                 spare: ck,
             })
         }));
@@ -221,9 +239,16 @@ impl<'a> Checkpointer<'a> {
     ) -> Result<Written, CheckpointError> {
         self.finish()?;
         let started = Instant::now();
+        let cpu = host::thread_seconds();
         let ck = snapshot(self.spare.take())?;
+        let copy_cpu_seconds = host::thread_seconds() - cpu;
         let bytes = ck.write(&self.plan.path)?;
-        (self.plan.on_write)(started.elapsed().as_secs_f64(), bytes);
+        (self.plan.on_write)(&WriteCost {
+            bytes,
+            seconds: started.elapsed().as_secs_f64(),
+            copy_cpu_seconds,
+            cpu_seconds: host::thread_seconds() - cpu,
+        });
         Ok(Written {
             path: self.plan.path.clone(),
             share_done: ck.share_done(),
@@ -236,7 +261,7 @@ impl<'a> Checkpointer<'a> {
             let w = thread
                 .join()
                 .expect("the checkpoint writer does not panic")?;
-            (self.plan.on_write)(w.seconds, w.bytes);
+            (self.plan.on_write)(&w.cost);
             self.spare = Some(w.spare);
         }
         Ok(())
