@@ -22,6 +22,7 @@ pub mod local;
 pub mod mpi;
 pub mod passes;
 mod peer;
+pub mod pieces;
 pub mod protocol;
 pub mod report;
 mod run;

@@ -47,9 +47,11 @@ impl Peer {
         }
     }
 
-    /// How many tasks it is kept ahead: two per render thread.
+    /// How many tasks it is kept ahead: two, each its threads' worth of work (it cuts them
+    /// into pieces for its threads), so that its threads go on to the second while the
+    /// first's result travels and the next task comes back.
     pub fn target(&self) -> usize {
-        (2 * self.threads as usize).max(2)
+        2
     }
 
     /// Its figures; its idle time counts from when it was ready or the render started

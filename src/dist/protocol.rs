@@ -20,8 +20,8 @@ use std::ops::Range;
 
 /// Bumped whenever an encoding or its meaning changes. 2: `Traced::sum_sq` carries each
 /// pixel's spread estimate ([`crate::render::film::task_spread`]), no longer its
-/// sum of squared samples.
-pub const VERSION: u16 = 3;
+/// sum of squared samples. 4: the spread travels in bfloat16.
+pub const VERSION: u16 = 4;
 
 /// The default limit on one frame, checked before anything is allocated.
 pub const DEFAULT_MAX_FRAME: usize = 64 << 20;
@@ -71,7 +71,8 @@ pub struct Traced {
     pub task: Task,
     /// Per pixel, row-major in `rect`: the sum of the samples' RGB.
     pub sum: Vec<[f32; 3]>,
-    /// Per pixel: the sum of the samples' squared RGB, for error estimates.
+    /// Per pixel: the RGB spread of the task's samples ([`crate::render::film::task_spread`]),
+    /// for error estimates, rounded by [`wire_spread`]; the wire carries it in bfloat16.
     pub sum_sq: Vec<[f32; 3]>,
     pub stats: TaskStats,
 }
@@ -198,7 +199,7 @@ impl Message {
                 w.f64(t.stats.busy_seconds);
                 w.u64(t.stats.nan_samples);
                 w.f32s(&t.sum);
-                w.f32s(&t.sum_sq);
+                w.bf16s(&t.sum_sq);
             }
             Message::Failed { reason } => w.str(reason),
         }
@@ -277,17 +278,17 @@ impl Message {
                 }
                 let rect = task.rect;
                 let n = rect.pixel_count();
-                if n.saturating_mul(24) != r.remaining() as u64 {
+                if n.saturating_mul(PIXEL_BYTES) != r.remaining() as u64 {
                     return Err(DecodeError::Invalid(format!(
                         "a {}x{} rectangle needs {} bytes of pixels, the frame has {}",
                         rect.w,
                         rect.h,
-                        n.saturating_mul(24),
+                        n.saturating_mul(PIXEL_BYTES),
                         r.remaining()
                     )));
                 }
                 let sum = r.f32s(n as usize, "pixel sums")?;
-                let sum_sq = r.f32s(n as usize, "pixel sums of squares")?;
+                let sum_sq = r.bf16s(n as usize, "pixel spreads")?;
                 Message::Traced(Box::new(Traced {
                     task,
                     sum,
@@ -312,8 +313,18 @@ impl Traced {
 
     /// The bytes after the header: the task, the stats, one sum and one spread per pixel.
     fn body_len(&self) -> usize {
-        TASK_LEN + 24 + self.sum.len() * 24
+        TASK_LEN + 24 + self.sum.len() * PIXEL_BYTES as usize
     }
+}
+
+/// Bytes per pixel of a `Traced`: the RGB sum in `f32` and the RGB spread in bfloat16.
+pub const PIXEL_BYTES: u64 = 12 + 6;
+
+/// A pixel's spread as it goes on the wire: rounded to bfloat16 (8 significant bits, ample for
+/// an error estimate whose own statistical error is larger), at the source, so that every
+/// transport (the in-process one sends no bytes) hands the server the same values.
+pub fn wire_spread(v: f64) -> f32 {
+    super::wire::round_bf16(v as f32)
 }
 
 /// Every payload starts with the version (u16) and the kind (u8).
@@ -416,7 +427,9 @@ mod tests {
                 samples: 4..9,
             },
             sum: (0..6).map(|i| [i as f32, 0.5, -0.0]).collect(),
-            sum_sq: (0..6).map(|i| [1e-30, i as f32 * 3.0, f32::MAX]).collect(),
+            sum_sq: (0..6)
+                .map(|i| [1e-30, i as f32 * 3.0, f32::MAX].map(super::super::wire::round_bf16))
+                .collect(),
             stats: TaskStats {
                 rays: 123456789012,
                 busy_seconds: 0.25,
@@ -479,6 +492,48 @@ mod tests {
             assert_eq!(back, m);
             assert_eq!(back.encode(), bytes);
         }
+    }
+
+    /// The spread is rounded once, at the source, to within 2⁻⁸ of its value (half an ulp of
+    /// 8 significant bits), and the wire keeps the rounded value exactly; a pixel costs 18 bytes.
+    #[test]
+    fn spreads_travel_in_bfloat16_rounded_at_the_source() {
+        let mut s = 12345u32;
+        for _ in 0..100_000 {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            let v = f32::from_bits(s & 0x7fff_ffff);
+            if !v.is_finite() {
+                continue;
+            }
+            let r = wire_spread(v as f64);
+            assert!(r.is_finite(), "{v} saturates, not {r}");
+            if v.is_normal() && v < 3.3e38 {
+                assert!(((r - v) / v).abs() <= 1.0 / 256.0, "{v} -> {r}");
+            }
+            assert_eq!(
+                super::super::wire::round_bf16(r),
+                r,
+                "rounding twice changes {v}"
+            );
+        }
+        assert_eq!(wire_spread(f32::MAX as f64), half::bf16::MAX.to_f32());
+        assert_eq!(wire_spread(0.0), 0.0);
+        let Message::Traced(t) = traced() else {
+            unreachable!()
+        };
+        assert_eq!(t.encoded_len(), HEADER_LEN + TASK_LEN + 24 + 6 * 18);
+        // A spread not rounded at the source is rounded on the wire the same way.
+        let mut raw = (*t).clone();
+        raw.sum_sq[0] = [1.0 + 1.0 / 1024.0, 3.0e38, 7.0];
+        let Message::Traced(back) =
+            Message::decode(&Message::Traced(Box::new(raw)).encode()).unwrap()
+        else {
+            unreachable!()
+        };
+        let want = [1.0 + 1.0 / 1024.0, 3.0e38, 7.0].map(|v: f64| wire_spread(v));
+        assert_eq!(back.sum_sq[0], want);
     }
 
     #[test]
@@ -562,7 +617,7 @@ mod tests {
     #[test]
     fn a_pixel_count_that_does_not_match_the_rectangle_is_refused() {
         let mut bytes = traced().encode();
-        bytes.truncate(bytes.len() - 24);
+        bytes.truncate(bytes.len() - PIXEL_BYTES as usize);
         assert!(matches!(
             Message::decode(&bytes),
             Err(DecodeError::Invalid(_))

@@ -1,20 +1,27 @@
 //! Guided scheduling: the queue of tasks that workers pull.
 //!
+//! A task is a whole worker's work, not one thread's: the server keeps each worker two tasks
+//! ahead whatever its thread count, and the worker cuts each task into pieces for its own
+//! render threads ([`super::pieces`]). So the server's message rate grows with the number of
+//! workers (ranks), not with the number of threads.
+//!
 //! The frame is cut lazily, in scanline order of 8-row bands, into rectangles whose size is a
-//! share of the work left: `remaining / (4 × render threads)`, clamped to a minimum that keeps
-//! the per-message cost small and a maximum that lets workers joining late find work. Tasks are
+//! share of the work left: a worker of `t` threads gets `t × remaining / (4 × render
+//! threads)` pixels, clamped to `t` times a per-thread minimum that keeps the per-message cost
+//! small and `t` times a per-thread maximum that lets workers joining late find work. Tasks are
 //! therefore large at the start and shrink towards the end, so no worker finishes last by much.
-//! The divisor is twice the server's two tasks in flight per thread: the first round of tasks
+//! The divisor is twice the server's two tasks in flight per worker: the first round of tasks
 //! hands out half the frame, not all of it, and what is left rebalances.
 //!
-//! The bounds are in camera samples (4,096 to 65,536) until the first results arrive; then
-//! they are in seconds of a render thread's time, converted with the mean cost per sample
-//! measured so far: at least 5 ms and at most 250 ms, raised with the thread count so that the
-//! results arriving (threads / task time per second) stay under half of what one server can
-//! take (one result per 20 µs, measured at 8–17 µs). A thousand 8-thread workers thus get
-//! tasks of at least 0.32 s, and the server stays below half its capacity however many join.
-//! Because the first results come from one region of the frame, whose cost may be far from the
-//! mean, no new task is more than twice the size of the largest finished one.
+//! The per-thread bounds are in camera samples (4,096 to 65,536) until the first results
+//! arrive; then they are in seconds of a render thread's time, converted with the mean cost
+//! per sample measured so far: at least 5 ms and at most 250 ms, raised with the worker count
+//! so that the results arriving (workers / task time per second) stay under half of what one
+//! server can take (one result per 20 µs, measured at 8–17 µs). A thousand workers thus get
+//! tasks of at least 40 ms of their threads' time, whatever their thread counts, and the server
+//! stays below half its capacity however many join. Because the first results come from one
+//! region of the frame, whose cost may be far from the mean, no new task gives a thread more
+//! than twice the largest share of a thread in a finished one.
 //! Tasks of a departed worker go back to the front of the queue under new ids (a late answer
 //! for the old id is recognised and ignored).
 //!
@@ -24,7 +31,8 @@ use crate::render::Rect;
 use std::collections::VecDeque;
 use std::ops::Range;
 
-/// A fresh task aims at the pixels left over this many times the render threads.
+/// A fresh task aims, per thread of its worker, at the pixels left over this many times the
+/// render threads.
 const SHARE: u64 = 4;
 /// Band height: tasks narrower than the frame are this many rows tall.
 pub const BAND: u32 = 8;
@@ -41,9 +49,26 @@ pub const MAX_TASK_PIXELS: u64 = 1 << 20;
 const MIN_TASK_SECONDS: f64 = 0.005;
 /// ... and the longest (before the thread count raises both).
 const MAX_TASK_SECONDS: f64 = 0.25;
-/// The server's time for one result, with margin: the thread count times this, twice over,
+/// The server's time for one result, with margin: the worker count times this, twice over,
 /// is the shortest task that keeps the server under half its capacity.
 const SERVER_SECONDS_PER_TASK: f64 = 20e-6;
+
+/// The ready workers and their render threads, which size the tasks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Crew {
+    pub workers: u32,
+    pub threads: u32,
+}
+
+impl Crew {
+    /// `workers` workers of `threads_each` threads.
+    pub fn uniform(workers: u32, threads_each: u32) -> Crew {
+        Crew {
+            workers,
+            threads: workers * threads_each,
+        }
+    }
+}
 
 /// The queue of work for one frame.
 #[derive(Debug)]
@@ -60,7 +85,8 @@ pub struct Scheduler {
     /// Measured thread seconds and camera samples of finished tasks.
     busy_seconds: f64,
     busy_samples: u64,
-    /// The largest finished task, in pixels: no new task is more than twice its size.
+    /// The largest share of one thread in a finished task, in pixels (its pixels over its
+    /// worker's threads): no new task gives a thread more than twice that.
     largest_done: u64,
 }
 
@@ -145,24 +171,26 @@ impl Scheduler {
         self.remaining_pixels == 0
     }
 
-    /// Records what a finished task cost, to size the next ones.
-    pub fn observe(&mut self, pixels: u64, samples: u32, busy_seconds: f64) {
+    /// Records what a finished task cost (`busy_seconds` of its worker's `threads` threads),
+    /// to size the next ones.
+    pub fn observe(&mut self, pixels: u64, samples: u32, busy_seconds: f64, threads: u32) {
         if busy_seconds.is_finite() && busy_seconds > 0.0 {
             self.busy_seconds += busy_seconds;
             self.busy_samples += pixels * samples as u64;
-            self.largest_done = self.largest_done.max(pixels);
+            self.largest_done = self.largest_done.max(pixels / threads.max(1) as u64);
         }
     }
 
-    /// The smallest and largest pixel counts of a fresh task with `threads` render threads.
-    pub fn bounds(&self, threads: u32) -> (u64, u64) {
+    /// The smallest and largest pixel counts of one thread's share of a fresh task, with
+    /// `crew` at work.
+    pub fn bounds(&self, crew: Crew) -> (u64, u64) {
         let spp = self.samples.len().max(1) as u64;
         if self.busy_samples == 0 {
             let min = (MIN_SAMPLES / spp).max(64);
             return (min, (MAX_SAMPLES / spp).max(min).min(MAX_TASK_PIXELS));
         }
         let per_pixel = self.busy_seconds / self.busy_samples as f64 * spp as f64;
-        let min_t = MIN_TASK_SECONDS.max(2.0 * threads as f64 * SERVER_SECONDS_PER_TASK);
+        let min_t = MIN_TASK_SECONDS.max(2.0 * crew.workers as f64 * SERVER_SECONDS_PER_TASK);
         let max_t = MAX_TASK_SECONDS.max(8.0 * min_t);
         // The first results come from one corner of the frame and may be far cheaper than the
         // rest: sizes grow at most twofold per generation of results, so a biased early
@@ -172,17 +200,23 @@ impl Scheduler {
         (px(min_t), px(max_t))
     }
 
-    /// The pixel count the next fresh task aims for, with `threads` render threads at work.
-    pub fn target_pixels(&self, threads: u32) -> u64 {
-        let (min, max) = self.bounds(threads);
-        (self.remaining_pixels / (SHARE * threads.max(1) as u64)).clamp(min, max)
+    /// The pixel count the next fresh task for a worker of `threads` threads aims for, with
+    /// `crew` at work.
+    pub fn target_pixels(&self, crew: Crew, threads: u32) -> u64 {
+        let (min, max) = self.bounds(crew);
+        let share = (self.remaining_pixels / (SHARE * crew.threads.max(1) as u64)).clamp(min, max);
+        (share * threads.max(1) as u64).min(MAX_TASK_PIXELS)
     }
 
-    /// The next task, or `None` when every pixel has been handed out.
-    pub fn next(&mut self, threads: u32) -> Option<Task> {
+    /// The next task for a worker of `threads` threads, with `crew` at work, or `None` when
+    /// every pixel has been handed out.
+    pub fn next(&mut self, crew: Crew, threads: u32) -> Option<Task> {
         let (rect, samples) = match self.requeued.pop_front() {
             Some(t) => t,
-            None => (self.cut(self.target_pixels(threads))?, self.samples.clone()),
+            None => (
+                self.cut(self.target_pixels(crew, threads))?,
+                self.samples.clone(),
+            ),
         };
         self.remaining_pixels -= rect.pixel_count();
         let id = self.next_id;
@@ -241,8 +275,9 @@ impl Scheduler {
 mod tests {
     use super::*;
 
+    /// Every task, for one-thread workers making up `threads` threads.
     fn drain(s: &mut Scheduler, threads: u32) -> Vec<Task> {
-        std::iter::from_fn(|| s.next(threads)).collect()
+        std::iter::from_fn(|| s.next(Crew::uniform(threads, 1), 1)).collect()
     }
 
     fn assert_exact_cover(width: u32, height: u32, tasks: &[Task]) {
@@ -330,18 +365,18 @@ mod tests {
     #[test]
     fn measured_costs_set_the_bounds_in_seconds() {
         let mut s = Scheduler::new(3840, 2160, 0..64);
-        assert_eq!(s.bounds(8), (64, 1024));
+        assert_eq!(s.bounds(Crew::uniform(8, 1)), (64, 1024));
         // 1 µs per sample: 64 µs per pixel; results of 100 pixels cap new tasks at 200.
-        s.observe(100, 64, 100.0 * 64.0 * 1e-6);
-        assert_eq!(s.bounds(8), (78, 200));
-        s.observe(10_000, 64, 10_000.0 * 64.0 * 1e-6);
-        let (min, max) = s.bounds(8);
+        s.observe(100, 64, 100.0 * 64.0 * 1e-6, 1);
+        assert_eq!(s.bounds(Crew::uniform(8, 1)), (78, 200));
+        s.observe(10_000, 64, 10_000.0 * 64.0 * 1e-6, 1);
+        let (min, max) = s.bounds(Crew::uniform(8, 1));
         assert_eq!((min, max), ((0.005 / 64e-6) as u64, (0.25 / 64e-6) as u64));
-        // 32768 threads: tasks of at least 2 × 32768 × 20 µs = 1.31 s, once results that
+        // 32768 workers: tasks of at least 2 × 32768 × 20 µs = 1.31 s, once results that
         // large have been seen.
-        assert_eq!(s.bounds(32768), (20_000, 20_000));
-        s.observe(100_000, 64, 100_000.0 * 64.0 * 1e-6);
-        let (min, max) = s.bounds(32768);
+        assert_eq!(s.bounds(Crew::uniform(32768, 1)), (20_000, 20_000));
+        s.observe(100_000, 64, 100_000.0 * 64.0 * 1e-6, 1);
+        let (min, max) = s.bounds(Crew::uniform(32768, 1));
         assert_eq!(min, (2.0 * 32768.0 * 20e-6 / 64e-6) as u64);
         assert_eq!(max, (8.0 * 2.0 * 32768.0 * 20e-6 / 64e-6) as u64);
         // Tasks of measured cost still cover the frame exactly once.
@@ -349,8 +384,8 @@ mod tests {
         assert_exact_cover(3840, 2160, &tasks);
         // A nearly free integrator still never makes a result frame over the limit.
         let mut s = Scheduler::new(8192, 8192, 0..1);
-        s.observe(1 << 20, 1, 1e-9);
-        assert_eq!(s.bounds(2).1, MAX_TASK_PIXELS);
+        s.observe(1 << 20, 1, 1e-9, 1);
+        assert_eq!(s.bounds(Crew::uniform(2, 1)).1, MAX_TASK_PIXELS);
         assert!(
             drain(&mut s, 2)
                 .iter()
@@ -361,12 +396,12 @@ mod tests {
     #[test]
     fn requeued_tasks_come_back_first_with_new_ids() {
         let mut s = Scheduler::new(64, 64, 0..4);
-        let a = s.next(1).unwrap();
-        let b = s.next(1).unwrap();
+        let a = s.next(Crew::uniform(1, 1), 1).unwrap();
+        let b = s.next(Crew::uniform(1, 1), 1).unwrap();
         let left = s.remaining_pixels();
         s.requeue(a.clone());
         assert_eq!(s.remaining_pixels(), left + a.rect.pixel_count());
-        let again = s.next(1).unwrap();
+        let again = s.next(Crew::uniform(1, 1), 1).unwrap();
         assert_eq!(
             (again.rect, again.samples.clone()),
             (a.rect, a.samples.clone())
@@ -376,5 +411,43 @@ mod tests {
         rest.push(again);
         rest.push(b);
         assert_exact_cover(64, 64, &rest);
+    }
+
+    /// A worker's task is its threads' worth of work, and the shortest task grows with the
+    /// number of workers, not of threads: 1024 workers of 8 threads are held to the message
+    /// rate of 1024 one-thread workers, with tasks 8 times as large.
+    #[test]
+    fn tasks_are_sized_per_worker_and_the_message_bound_counts_workers() {
+        let mut s = Scheduler::new(3840, 2160, 0..64);
+        let crew = Crew::uniform(1024, 8);
+        // Before any result: a thread's share within the sample bounds, times the threads.
+        assert_eq!(s.bounds(crew), (64, 1024));
+        let share = s.remaining_pixels() / (4 * 8192);
+        assert_eq!(s.target_pixels(crew, 8), 8 * share);
+        assert_eq!(s.target_pixels(crew, 1), share);
+        // 1 µs per sample: 64 µs per pixel. A finished 8-thread task of 8 × 10,000 pixels lets
+        // a thread's share grow to 20,000 pixels.
+        s.observe(80_000, 64, 80_000.0 * 64.0 * 1e-6, 8);
+        let per_pixel = 64e-6;
+        let min_t = 2.0 * 1024.0 * 20e-6;
+        // Within one pixel: the measured cost is a quotient of sums.
+        let near = |got: u64, want: f64| assert!((got as f64 - want).abs() <= 1.0, "{got} {want}");
+        let (min, max) = s.bounds(crew);
+        near(min, min_t / per_pixel);
+        near(max, 8.0 * min_t / per_pixel);
+        // The same threads as 8192 one-thread workers: eight times the shortest task.
+        near(s.bounds(Crew::uniform(8192, 1)).0, 8.0 * min_t / per_pixel);
+        // A fresh task is its worker's threads times a thread's share, within the bounds.
+        let share = (s.remaining_pixels() / (4 * 8192)).clamp(min, max);
+        assert_eq!(s.target_pixels(crew, 8), 8 * share);
+        assert_eq!(s.target_pixels(crew, 3), 3 * share);
+        // And a frame cut for workers of mixed sizes is still covered exactly once.
+        let mut tasks = Vec::new();
+        let mut k = 0u32;
+        while let Some(t) = s.next(crew, [1, 8, 3][k as usize % 3]) {
+            tasks.push(t);
+            k += 1;
+        }
+        assert_exact_cover(3840, 2160, &tasks);
     }
 }

@@ -1,7 +1,7 @@
 //! The server loop, written once for every transport.
 //!
-//! It answers each new worker with `Load`, keeps every ready worker at least two tasks ahead
-//! (two per render thread), checks each `Traced` against what that worker was given, adds it to
+//! It answers each new worker with `Load`, keeps every ready worker two tasks ahead (each task
+//! its threads' worth of work, which the worker cuts up for them), checks each `Traced` against what that worker was given, adds it to
 //! the film and sends `Quit` to everyone when the frame is done. It blocks in
 //! [`Peers::next_event`] between events and does nothing else, so its CPU cost is the
 //! cost of the messages.
@@ -11,7 +11,7 @@ use super::passes::{PassRecord, StopRule};
 use super::peer::{InFlight, Peer};
 use super::protocol::{Load, Message, Traced};
 use super::report::{DistReport, TaskRecord, WorkerStats};
-use super::schedule::Scheduler;
+use super::schedule::{Crew, Scheduler};
 use super::start::{Before, Start};
 pub use super::timeout::MIN_TASK_TIMEOUT;
 use super::timeout::TaskTimeout;
@@ -539,7 +539,7 @@ impl<T: ServerTransport> Server<'_, T> {
         self.live_pixels += rect.pixel_count();
         let p = self.peers.get_mut(&peer).expect("the peer is known");
         self.sched
-            .observe(rect.pixel_count(), spp, t.stats.busy_seconds);
+            .observe(rect.pixel_count(), spp, t.stats.busy_seconds, p.threads);
         p.stats.tasks += 1;
         p.stats.pixels += rect.pixel_count();
         p.stats.rays += t.stats.rays;
@@ -571,7 +571,10 @@ impl<T: ServerTransport> Server<'_, T> {
         if self.first_ready.is_none() || self.draining() {
             return;
         }
-        let threads = self.threads;
+        let crew = Crew {
+            workers: self.ready as u32,
+            threads: self.threads,
+        };
         loop {
             let Some(p) = self.peers.get_mut(&peer) else {
                 return;
@@ -579,7 +582,7 @@ impl<T: ServerTransport> Server<'_, T> {
             if p.ready_at.is_none() || p.stalled || p.in_flight.len() >= p.target() {
                 return;
             }
-            let Some(task) = self.sched.next(threads) else {
+            let Some(task) = self.sched.next(crew, p.threads) else {
                 return;
             };
             let msg = Message::Trace(task.clone());

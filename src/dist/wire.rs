@@ -57,6 +57,16 @@ impl Writer {
             }
         }
     }
+    /// Three values per item as bfloat16 (the upper half of each `f32`, rounded to nearest
+    /// even by [`bf16_bits`]): 6 bytes per item.
+    pub fn bf16s(&mut self, v: &[[f32; 3]]) {
+        self.bytes.reserve(v.len() * 6);
+        for p in v {
+            for c in p {
+                self.bytes.extend_from_slice(&bf16_bits(*c).to_le_bytes());
+            }
+        }
+    }
     pub fn raw(&mut self, v: &[u8]) {
         self.bytes.extend_from_slice(v);
     }
@@ -133,6 +143,22 @@ impl<'a> Reader<'a> {
             .collect())
     }
 
+    /// Items written by [`Writer::bf16s`], as `f32`s (exactly the rounded values).
+    pub fn bf16s(&mut self, n: usize, what: &'static str) -> Result<Vec<[f32; 3]>, DecodeError> {
+        let bytes = self.take(
+            n.checked_mul(6).ok_or(DecodeError::Invalid(what.into()))?,
+            what,
+        )?;
+        Ok(bytes
+            .chunks_exact(6)
+            .map(|c| {
+                let f =
+                    |i: usize| half::bf16::from_bits(u16::from_le_bytes([c[i], c[i + 1]])).to_f32();
+                [f(0), f(2), f(4)]
+            })
+            .collect())
+    }
+
     pub fn str(&mut self, what: &'static str) -> Result<String, DecodeError> {
         let n = self.u32(what)? as usize;
         let b = self.take(n, what)?;
@@ -147,4 +173,21 @@ impl<'a> Reader<'a> {
         }
         Ok(())
     }
+}
+
+/// `v` rounded to bfloat16 (8 significant bits, `f32`'s range), nearest even, as its bits. A
+/// finite value saturates at bfloat16's largest instead of rounding to infinity. Values already
+/// rounded are kept exactly, so rounding at the source and again on the wire agree.
+pub fn bf16_bits(v: f32) -> u16 {
+    let b = half::bf16::from_f32(v);
+    if b.is_infinite() && v.is_finite() {
+        half::bf16::MAX.copysign(b).to_bits()
+    } else {
+        b.to_bits()
+    }
+}
+
+/// `v` rounded as [`bf16_bits`] does, as an `f32`.
+pub fn round_bf16(v: f32) -> f32 {
+    half::bf16::from_bits(bf16_bits(v)).to_f32()
 }

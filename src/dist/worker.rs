@@ -1,19 +1,21 @@
 //! The worker loop, written once for every transport.
 //!
-//! The main thread talks to the server; render threads pull tasks from a local queue and post
-//! their results to the main thread's inbox. The main thread blocks on that inbox (or, for
+//! The main thread talks to the server and cuts each task into pieces ([`super::pieces`]);
+//! render threads pull pieces from a local queue, and the thread that finishes a task's last
+//! piece posts the task's result to the main thread's inbox. The main thread blocks on that inbox (or, for
 //! MPI, on the transport's wait), so it costs nothing while the render threads work.
 use super::hash;
+use super::pieces;
 use super::protocol::{FileHash, Load, Loaded, Message, Task, TaskStats, Traced};
 use super::transport::{TransportError, WorkerEvent, WorkerLink};
 use crate::integrator::Scratch;
 use crate::os::{Root, host};
-use crate::render::{Settings, render_tile};
+use crate::render::{Rect, Settings, TileResult, render_tile};
 use crate::scene::{Camera, Scene, load_scene_with};
 use std::panic::AssertUnwindSafe;
 use std::path::PathBuf;
-use std::sync::Mutex;
 use std::sync::mpsc::{Receiver, Sender};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// Why a worker stopped before `Quit`.
@@ -164,7 +166,7 @@ pub fn run_worker<L: WorkerLink>(
     let (scene, camera) = scenery.parts();
     let settings = load.settings;
     let threads = threads.max(1);
-    let (jobs_tx, jobs_rx) = std::sync::mpsc::channel::<Task>();
+    let (jobs_tx, jobs_rx) = std::sync::mpsc::channel::<Piece>();
     let jobs_rx = Mutex::new(jobs_rx);
     std::thread::scope(|s| {
         for _ in 0..threads {
@@ -180,7 +182,7 @@ pub fn run_worker<L: WorkerLink>(
 fn serve_tasks<L: WorkerLink>(
     link: &mut L,
     inbox: &Receiver<WorkerEvent>,
-    jobs: Sender<Task>,
+    jobs: Sender<Piece>,
     threads: usize,
 ) -> Result<(), WorkerError> {
     link.send(&Message::Loaded(Loaded {
@@ -189,9 +191,14 @@ fn serve_tasks<L: WorkerLink>(
     }))?;
     loop {
         match link.next_event(inbox)? {
-            WorkerEvent::Server(Message::Trace(t)) => jobs
-                .send(t)
-                .map_err(|_| WorkerError::Panicked("render threads are gone".into()))?,
+            WorkerEvent::Server(Message::Trace(t)) => {
+                let rects = pieces::split(t.rect, pieces::count(t.rect, threads));
+                let task = Arc::new(Mutex::new(Assembly::new(t, rects.len())));
+                for rect in rects {
+                    jobs.send((task.clone(), rect))
+                        .map_err(|_| WorkerError::Panicked("render threads are gone".into()))?;
+                }
+            }
             WorkerEvent::Server(Message::Quit) => return Ok(()),
             WorkerEvent::Done(t) => {
                 if let Err(e) = link.send(&Message::Traced(t)) {
@@ -226,7 +233,85 @@ fn unexpected(ev: WorkerEvent) -> WorkerError {
     }
 }
 
-/// Renders one task into the result a worker sends.
+/// A piece of a task for a render thread: the task's assembly and the rectangle to render.
+type Piece = (Arc<Mutex<Assembly>>, Rect);
+
+/// A task's result, filled in as its pieces finish.
+struct Assembly {
+    traced: Traced,
+    /// Pieces not yet rendered.
+    left: usize,
+}
+
+impl Assembly {
+    fn new(task: Task, pieces: usize) -> Self {
+        let n = task.rect.pixel_count() as usize;
+        Assembly {
+            traced: Traced {
+                task,
+                sum: vec![[0.0; 3]; n],
+                sum_sq: vec![[0.0; 3]; n],
+                stats: TaskStats::default(),
+            },
+            left: pieces,
+        }
+    }
+
+    /// What is left in an assembly once its result went out.
+    fn spent() -> Traced {
+        Traced {
+            task: Task {
+                id: 0,
+                rect: Rect {
+                    x: 0,
+                    y: 0,
+                    w: 0,
+                    h: 0,
+                },
+                samples: 0..0,
+            },
+            sum: Vec::new(),
+            sum_sq: Vec::new(),
+            stats: TaskStats::default(),
+        }
+    }
+
+    /// Puts the sums of `piece` (a rectangle inside the task's) in place, with what it cost;
+    /// the finished result once this was the last piece.
+    fn put(&mut self, piece: Rect, r: &TileResult, seconds: f64) -> Option<Traced> {
+        let task = self.traced.task.rect;
+        for (row, y) in (piece.y..piece.y + piece.h).enumerate() {
+            let src = &r.pixels[row * piece.w as usize..][..piece.w as usize];
+            let at = ((y - task.y) * task.w + (piece.x - task.x)) as usize;
+            for (k, p) in src.iter().enumerate() {
+                self.traced.sum[at + k] = p.sum.map(|v| v as f32);
+                self.traced.sum_sq[at + k] = p.sum_sq.map(super::protocol::wire_spread);
+            }
+        }
+        let st = &mut self.traced.stats;
+        st.rays += r.rays;
+        st.nan_samples += r.nan_samples;
+        st.busy_seconds += seconds;
+        self.left -= 1;
+        (self.left == 0).then(|| std::mem::replace(&mut self.traced, Assembly::spent()))
+    }
+}
+
+/// Renders `rect` of `task`, and how long that took.
+fn render_piece(
+    scene: &Scene,
+    camera: &Camera,
+    settings: &Settings,
+    task: &Task,
+    rect: Rect,
+    scratch: &mut Scratch,
+) -> (TileResult, f64) {
+    let start = Instant::now();
+    let r = render_tile(scene, camera, settings, rect, task.samples.clone(), scratch);
+    (r, start.elapsed().as_secs_f64())
+}
+
+/// Renders one task, in one piece, into the result a worker sends.
 pub fn trace(
     scene: &Scene,
     camera: &Camera,
@@ -234,56 +319,37 @@ pub fn trace(
     task: Task,
     scratch: &mut Scratch,
 ) -> Traced {
-    let start = Instant::now();
-    let r = render_tile(
-        scene,
-        camera,
-        settings,
-        task.rect,
-        task.samples.clone(),
-        scratch,
-    );
-    let f32s = |f: fn(&crate::render::film::PixelSum) -> [f64; 3]| {
-        r.pixels
-            .iter()
-            .map(|p| f(p).map(|v| v as f32))
-            .collect::<Vec<_>>()
-    };
-    Traced {
-        task,
-        sum: f32s(|p| p.sum),
-        sum_sq: f32s(|p| p.sum_sq),
-        stats: TaskStats {
-            rays: r.rays,
-            busy_seconds: start.elapsed().as_secs_f64(),
-            nan_samples: r.nan_samples,
-        },
-    }
+    let rect = task.rect;
+    let (r, seconds) = render_piece(scene, camera, settings, &task, rect, scratch);
+    Assembly::new(task, 1)
+        .put(rect, &r, seconds)
+        .expect("one piece")
 }
 
 fn render_thread(
     scene: &Scene,
     camera: &Camera,
     settings: &Settings,
-    jobs: &Mutex<Receiver<Task>>,
+    jobs: &Mutex<Receiver<Piece>>,
     inbox: &Sender<WorkerEvent>,
 ) {
     let mut scratch = Scratch::default();
     let panic_at = fault_panic_task();
     loop {
-        let task = match jobs.lock() {
+        let piece = match jobs.lock() {
             Ok(rx) => rx.recv(),
             Err(_) => return,
         };
-        let Ok(task) = task else { return };
+        let Ok((assembly, rect)) = piece else { return };
+        let task = lock(&assembly).traced.task.clone();
         let result = std::panic::catch_unwind(AssertUnwindSafe(|| {
             if panic_at == Some(task.id) {
                 panic!("DISTRAY_TEST_PANIC_TASK: task {} panics", task.id);
             }
-            trace(scene, camera, settings, task, &mut scratch)
+            render_piece(scene, camera, settings, &task, rect, &mut scratch)
         }));
-        let ev = match result {
-            Ok(t) => WorkerEvent::Done(Box::new(t)),
+        let done = match result {
+            Ok((r, seconds)) => lock(&assembly).put(rect, &r, seconds),
             Err(panic) => {
                 let msg = panic
                     .downcast_ref::<&str>()
@@ -294,10 +360,17 @@ fn render_thread(
                 return;
             }
         };
-        if inbox.send(ev).is_err() {
+        if let Some(t) = done
+            && inbox.send(WorkerEvent::Done(Box::new(t))).is_err()
+        {
             return;
         }
     }
+}
+
+/// The assembly's lock; a thread that panicked holding it left whole pieces only.
+fn lock(a: &Mutex<Assembly>) -> std::sync::MutexGuard<'_, Assembly> {
+    a.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// A fault for tests, with the cargo feature `test-hooks` only: `DISTRAY_TEST_PANIC_TASK=N`

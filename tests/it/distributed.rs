@@ -108,7 +108,8 @@ fn a_worker_joining_mid_render_takes_work() {
     assert_eq!(json["transport"], "tcp");
     assert_eq!(json["ranks"], 3);
     assert!(json["server_cpu_seconds"].as_f64().unwrap() > 0.0);
-    assert!(json["bytes_received"].as_u64().unwrap() >= 160 * 120 * 24);
+    // Every pixel came back once at least, 18 bytes each (an RGB sum in f32, a spread in bf16).
+    assert!(json["bytes_received"].as_u64().unwrap() >= 160 * 120 * 18);
     // And the image is the local one.
     let local = d.join("local.exr");
     cli_render(CORNELL, &local, &["--size", "160x120", "--spp", "128"]);
