@@ -54,8 +54,11 @@ pub fn read_frame(r: &mut impl Read, limit: usize) -> Result<Vec<u8>, FrameError
     if len > limit {
         return Err(DecodeError::TooLarge { len, limit }.into());
     }
-    // Grow with the data actually received, never by the announced length up front.
-    let mut payload = Vec::with_capacity(len.min(1 << 16));
+    // The announced length (at most the limit) is reserved at once, so that a large result is
+    // read straight into place instead of being copied at every doubling: the OS commits
+    // pages only as bytes arrive, so a peer that announces much and sends little costs
+    // address space, not memory.
+    let mut payload = Vec::with_capacity(len);
     let mut chunk = r.take(len as u64);
     let n = chunk.read_to_end(&mut payload)?;
     if n < len {

@@ -24,7 +24,7 @@ use crate::os::alloc::{self, OutOfMemory};
 use crate::os::host;
 use crate::render::Film;
 use crate::render::film::SpreadMerge;
-use crate::render::film::{estimated_rel_mse, mean_and_variance};
+use crate::render::film::estimated_rel_mse;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -522,19 +522,25 @@ impl<T: ServerTransport> Server<'_, T> {
         self.film
             .add_traced(rect, &t.sum, &t.sum_sq, self.spread_merge());
         // The pixels done in this pass, and the live estimate over them as they now stand.
+        // A progress figure only: the quotients of `film::mean_and_variance` as products with
+        // the reciprocals, in a loop without branches, as the server does this for every pixel.
         let spp_done = self.pass_ends[self.pass];
+        let inv_n = 1.0 / spp_done.max(1) as f64;
+        let inv_n2 = if spp_done < 2 { 0.0 } else { inv_n * inv_n };
         let w = self.film.width as usize;
         for y in rect.y as usize..(rect.y + rect.h) as usize {
             let row = y * w + rect.x as usize..y * w + (rect.x + rect.w) as usize;
             if !self.done.is_empty() {
                 self.done[row.clone()].fill(true);
             }
+            let mut rel = 0.0;
             for px in &self.film.pixels[row] {
-                let (m, v) = mean_and_variance(px, spp_done);
-                self.live_rel += (0..3)
-                    .map(|c| v[c] / (m[c] * m[c] + REL_EPSILON))
-                    .sum::<f64>();
+                for c in 0..3 {
+                    let m = px.sum[c] * inv_n;
+                    rel += px.sum_sq[c].max(0.0) * inv_n2 / (m * m + REL_EPSILON);
+                }
             }
+            self.live_rel += rel;
         }
         self.live_pixels += rect.pixel_count();
         let p = self.peers.get_mut(&peer).expect("the peer is known");

@@ -66,15 +66,13 @@ pub fn check_traced(peer: &Peer, t: &Traced) -> Result<(), String> {
 /// NaN, infinite or negative sums cannot be merged: a renderer's samples are finite and
 /// non-negative (the worker replaces bad ones by zero and counts them).
 fn check_colours(t: &Traced) -> Result<(), String> {
-    let bad = |v: &[f32; 3]| v.iter().any(|c| !c.is_finite() || *c < 0.0);
-    let Some(at) = t
-        .sum
-        .iter()
-        .position(bad)
-        .or_else(|| t.sum_sq.iter().position(bad))
-    else {
+    if all_finite_non_negative(&t.sum) && all_finite_non_negative(&t.sum_sq) {
         return Ok(());
-    };
+    }
+    let bad = |v: &[f32; 3]| v.iter().any(|c| !c.is_finite() || *c < 0.0);
+    let at = (t.sum.iter().position(bad))
+        .or_else(|| t.sum_sq.iter().position(bad))
+        .expect("a bad value was found");
     let rect = t.task.rect;
     let w = rect.w.max(1) as usize;
     let (x, y) = (rect.x as usize + at % w, rect.y as usize + at / w);
@@ -87,4 +85,52 @@ fn check_colours(t: &Traced) -> Result<(), String> {
         "a result for task {} has the colour {v:?} at pixel ({x}, {y})",
         t.task.id
     ))
+}
+
+/// Whether every value is finite and not below zero (−0 is fine), tested on the bits without
+/// an early exit, so that the loop vectorises: the server checks every pixel it receives.
+fn all_finite_non_negative(v: &[[f32; 3]]) -> bool {
+    let bad = v.as_flattened().iter().fold(0u32, |bad, c| {
+        let b = c.to_bits();
+        // NaN or ±∞ (exponent all ones), or a negative number other than −0.
+        bad | u32::from(b & 0x7fff_ffff >= 0x7f80_0000) | u32::from(b > 0x8000_0000)
+    });
+    bad == 0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bit_test_agrees_with_the_float_test() {
+        let specials = [
+            0.0f32,
+            -0.0,
+            1.0,
+            -1.0,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            f32::from_bits(1),
+            f32::from_bits(0x8000_0001),
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+        ];
+        let mut s = 99u32;
+        let random = (0..10_000).map(|_| {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            f32::from_bits(s)
+        });
+        for v in specials.into_iter().chain(random) {
+            let want = v.is_finite() && v >= 0.0;
+            assert_eq!(all_finite_non_negative(&[[1.0, v, 2.0]]), want, "{v:?}");
+        }
+        assert!(all_finite_non_negative(&[]));
+    }
 }

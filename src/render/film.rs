@@ -160,16 +160,25 @@ impl Film {
         for y in 0..rect.h as usize {
             let row = (rect.y as usize + y) * self.width as usize + rect.x as usize;
             let dst = &mut self.pixels[row..row + w];
-            for ((d, s), q) in dst.iter_mut().zip(&sum[y * w..]).zip(&sum_sq[y * w..]) {
-                for c in 0..3 {
-                    let (s, q) = (s[c] as f64, q[c] as f64);
-                    d.sum_sq[c] = match merge {
-                        SpreadMerge::Add => d.sum_sq[c] + q,
-                        SpreadMerge::PassAgainstEarlier { earlier, len } => {
-                            batch_spread(d.sum[c], earlier, s, len)
+            let pixels = dst.iter_mut().zip(&sum[y * w..]).zip(&sum_sq[y * w..]);
+            // One loop per rule, so that the common one (adding) has no branch inside.
+            match merge {
+                SpreadMerge::Add => {
+                    for ((d, s), q) in pixels {
+                        for c in 0..3 {
+                            d.sum_sq[c] += q[c] as f64;
+                            d.sum[c] += s[c] as f64;
                         }
-                    };
-                    d.sum[c] += s;
+                    }
+                }
+                SpreadMerge::PassAgainstEarlier { earlier, len } => {
+                    for ((d, s), _) in pixels {
+                        for c in 0..3 {
+                            let s = s[c] as f64;
+                            d.sum_sq[c] = batch_spread(d.sum[c], earlier, s, len);
+                            d.sum[c] += s;
+                        }
+                    }
                 }
             }
         }
