@@ -7,10 +7,11 @@
 //! **Waiting without burning a core.** Open MPI's blocking receive and probe spin at 100% CPU
 //! until a message arrives, which would cost rank 0 a whole core and take one from each
 //! worker's render threads. So both sides wait with a non-blocking matched probe followed by a
-//! short sleep that doubles up to a cap (200 µs at the server, 1 ms at a worker, whose main
-//! thread also wakes at once when a render thread posts a result). The sleep happens only when
-//! no message is pending: a result waits at most the cap to be collected, which the two tasks
-//! kept in flight per render thread absorb. `DISTRAY_MPI_WAIT=spin` restores MPI's own blocking
+//! short sleep that doubles up to a cap of 1 ms (a worker's main thread also wakes at once when
+//! a render thread posts a result). The sleep happens only when no message is pending: a result
+//! waits at most the cap to be collected, which the second task each worker holds absorbs (a
+//! task is at least 5 ms of its threads' time). An idle rank 0 thus wakes at most 1,000 times a
+//! second; with the 200 µs cap of earlier versions it was 5,000. `DISTRAY_MPI_WAIT=spin` restores MPI's own blocking
 //! probe at rank 0, to measure the difference.
 //!
 //! Every call here goes through rsmpi's safe API; this module contains no `unsafe`.
@@ -31,7 +32,7 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 /// Server's cap on the sleep between probes.
-const SERVER_CAP: Duration = Duration::from_micros(200);
+const SERVER_CAP: Duration = Duration::from_millis(1);
 /// Worker's cap (its main thread also wakes on every finished task).
 const WORKER_CAP: Duration = Duration::from_millis(1);
 /// Probes made back to back before the first sleep.

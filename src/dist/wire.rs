@@ -50,21 +50,23 @@ impl Writer {
         self.bytes.extend_from_slice(&v.to_le_bytes());
     }
     pub fn f32s(&mut self, v: &[[f32; 3]]) {
-        self.bytes.reserve(v.len() * 12);
-        for p in v {
-            for c in p {
-                self.bytes.extend_from_slice(&c.to_le_bytes());
-            }
+        // Sized once and filled in place: a loop the compiler vectorises, with no capacity
+        // check per value (a result carries millions of them).
+        let start = self.bytes.len();
+        self.bytes.resize(start + v.len() * 12, 0);
+        let dst = self.bytes[start..].chunks_exact_mut(4);
+        for (d, c) in dst.zip(v.as_flattened()) {
+            d.copy_from_slice(&c.to_le_bytes());
         }
     }
     /// Three values per item as bfloat16 (the upper half of each `f32`, rounded to nearest
     /// even by [`bf16_bits`]): 6 bytes per item.
     pub fn bf16s(&mut self, v: &[[f32; 3]]) {
-        self.bytes.reserve(v.len() * 6);
-        for p in v {
-            for c in p {
-                self.bytes.extend_from_slice(&bf16_bits(*c).to_le_bytes());
-            }
+        let start = self.bytes.len();
+        self.bytes.resize(start + v.len() * 6, 0);
+        let dst = self.bytes[start..].chunks_exact_mut(2);
+        for (d, c) in dst.zip(v.as_flattened()) {
+            d.copy_from_slice(&bf16_bits(*c).to_le_bytes());
         }
     }
     pub fn raw(&mut self, v: &[u8]) {
