@@ -3,7 +3,7 @@ use super::job::JobArgs;
 use anyhow::Result;
 
 #[cfg(not(feature = "mpi"))]
-pub fn run(_: &JobArgs, _: Option<usize>) -> Result<()> {
+pub fn run(_: &JobArgs, _: Option<usize>, _: Option<u32>) -> Result<()> {
     anyhow::bail!(
         "started by an MPI launcher with {} ranks, but this distray was built without MPI; \
          rebuild with `cargo build --release --features mpi` (or run it without mpirun to render locally)",
@@ -12,21 +12,37 @@ pub fn run(_: &JobArgs, _: Option<usize>) -> Result<()> {
 }
 
 #[cfg(feature = "mpi")]
-pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
+pub fn run(args: &JobArgs, threads: Option<usize>, group_size: Option<u32>) -> Result<()> {
     use super::job::Job;
+    use crate::dist::groups::{Groups, Role};
     use crate::dist::mpi::Mpi;
+    use crate::dist::relay::{RelayError, run_relay};
     use crate::dist::transport::Peers;
     use crate::dist::worker::SceneSource;
     use crate::dist::{FromCopies, FromDisk, Message, WorkerError, bundle, run_worker, serve};
     use crate::os::launch;
 
     let mpi = Mpi::init().map_err(anyhow::Error::msg)?;
+    // Every rank parses the same command line: a bad size ends them all alike.
+    let groups = Groups::new(mpi.size(), group_size)?;
+    let role = groups.role(mpi.rank() as u32);
     if mpi.rank() == 0 {
-        let mut server = mpi.server();
+        let mut server = mpi.server_for(groups.top());
+        if groups.any() {
+            eprintln!(
+                "distray: {} worker ranks in groups of {}: rank 0 serves {} of them (the leaders, \
+                 and the ranks of no group)",
+                mpi.size() - 1,
+                groups.size(),
+                groups.top().len()
+            );
+        }
         let prepared = Job::prepare(args).and_then(|job| Ok((job.load_message()?, job)));
-        // Workers wait for messages until told to quit: release them before reporting an error.
+        // Workers wait for messages until told to quit: release them before reporting an error
+        // (a group's leader releases its ranks).
+        let top = groups.top();
         let release = |server: &mut crate::dist::mpi::MpiServer<'_>| {
-            for r in 1..mpi.size() as u32 {
+            for &r in &top {
                 let _ = server.send(r, &Message::Quit);
             }
         };
@@ -86,7 +102,30 @@ pub fn run(args: &JobArgs, threads: Option<usize>) -> Result<()> {
             }
         };
         drop(received);
-        let mut link = mpi.link();
+        let server = match role {
+            Role::Leader { members } => {
+                // A leader renders nothing: it serves its ranks, for rank 0.
+                drop(source);
+                let name = format!("group of rank {}", mpi.rank());
+                return match run_relay(&mut mpi.relay(), &members, &name) {
+                    Ok(()) => Ok(()),
+                    Err(RelayError::Refused(reason)) => {
+                        eprintln!(
+                            "distray: rank {}'s group takes no part: {reason}",
+                            mpi.rank()
+                        );
+                        Ok(())
+                    }
+                    Err(e) => {
+                        eprintln!("distray: rank {}: {e}; aborting the MPI job", mpi.rank());
+                        mpi.abort(1)
+                    }
+                };
+            }
+            Role::Worker { server } => server,
+            Role::Server => unreachable!("rank 0 serves"),
+        };
+        let mut link = mpi.link_to(server);
         let (tx, rx) = std::sync::mpsc::channel();
         match run_worker(&mut link, &tx, &rx, source.as_ref(), threads) {
             Ok(()) => Ok(()),

@@ -11,9 +11,11 @@
 //!
 //! Every render, `distray render` included, goes through these loops, so local, TCP and MPI
 //! renders take one code path and give one image, bit for bit.
+pub mod assembly;
 pub mod bundle;
 pub mod checkpoint;
 pub mod frame;
+pub mod groups;
 pub mod handshake;
 pub mod hash;
 mod hub;
@@ -24,6 +26,7 @@ pub mod passes;
 mod peer;
 pub mod pieces;
 pub mod protocol;
+pub mod relay;
 pub mod report;
 mod run;
 pub mod schedule;

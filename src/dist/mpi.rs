@@ -16,6 +16,7 @@
 //!
 //! Every call here goes through rsmpi's safe API; this module contains no `unsafe`.
 use super::protocol::{Kind, Message};
+use super::relay::{RelayEvent, RelayTransport};
 use super::transport::{
     PeerId, Peers, ServerEvent, ServerTransport, Traffic, TransportError, WorkerEvent, WorkerLink,
 };
@@ -150,11 +151,16 @@ impl Mpi {
         self.world.abort(code)
     }
 
-    /// Rank 0's transport.
+    /// Rank 0's transport, serving every other rank.
     pub fn server(&self) -> MpiServer<'_> {
+        self.server_for((1..self.world.size() as PeerId).collect())
+    }
+
+    /// Rank 0's transport, serving `peers` (the group leaders and the workers of no group).
+    pub fn server_for(&self, peers: Vec<PeerId>) -> MpiServer<'_> {
         MpiServer {
             world: &self.world,
-            pending: (1..self.world.size() as PeerId).collect(),
+            pending: peers.into(),
             traffic: Traffic::default(),
             dropped: HashSet::new(),
             quit: HashSet::new(),
@@ -165,7 +171,20 @@ impl Mpi {
 
     /// A worker rank's link to rank 0.
     pub fn link(&self) -> MpiLink<'_> {
-        MpiLink { world: &self.world }
+        self.link_to(0)
+    }
+
+    /// A worker rank's link to its server: rank 0, or its group's leader.
+    pub fn link_to(&self, server: u32) -> MpiLink<'_> {
+        MpiLink {
+            world: &self.world,
+            server: server as i32,
+        }
+    }
+
+    /// A group leader's links, to rank 0 and to its ranks.
+    pub fn relay(&self) -> MpiRelay<'_> {
+        MpiRelay { world: &self.world }
     }
 }
 
@@ -308,6 +327,8 @@ impl Peers for MpiServer<'_> {
 /// A worker rank's side.
 pub struct MpiLink<'a> {
     world: &'a SimpleCommunicator,
+    /// Its server's rank.
+    server: i32,
 }
 
 impl MpiLink<'_> {
@@ -315,7 +336,7 @@ impl MpiLink<'_> {
         let (bytes, _) = (msg, status).matched_receive_vec::<u8>();
         match decode(&bytes, status) {
             Ok(m) => WorkerEvent::Server(m),
-            Err(e) => WorkerEvent::ServerGone(format!("rank 0 sent {e}")),
+            Err(e) => WorkerEvent::ServerGone(format!("rank {} sent {e}", self.server)),
         }
     }
 }
@@ -324,13 +345,13 @@ impl WorkerLink for MpiLink<'_> {
     fn send(&mut self, msg: &Message) -> Result<(), TransportError> {
         let bytes = msg.encode();
         self.world
-            .process_at_rank(0)
+            .process_at_rank(self.server)
             .send_with_tag(&bytes[..], msg.kind() as i32);
         Ok(())
     }
 
     fn next_event(&mut self, inbox: &Receiver<WorkerEvent>) -> Result<WorkerEvent, TransportError> {
-        let root = self.world.process_at_rank(0);
+        let root = self.world.process_at_rank(self.server);
         let mut pause = Duration::from_micros(5);
         let mut tries = 0u32;
         loop {
@@ -352,5 +373,41 @@ impl WorkerLink for MpiLink<'_> {
                 }
             }
         }
+    }
+}
+
+/// A group leader's side: rank 0 above, its ranks below, all heard through one probe.
+pub struct MpiRelay<'a> {
+    world: &'a SimpleCommunicator,
+}
+
+impl RelayTransport for MpiRelay<'_> {
+    fn next_event(
+        &mut self,
+        timeout: Option<Duration>,
+    ) -> Result<Option<RelayEvent>, TransportError> {
+        let any = self.world.any_process();
+        let Some((msg, status)) = wait_for(|| any.immediate_matched_probe(), WORKER_CAP, timeout)
+        else {
+            return Ok(None);
+        };
+        let (bytes, _) = (msg, status).matched_receive_vec::<u8>();
+        let peer = status.source_rank() as PeerId;
+        let msg = decode(&bytes, status);
+        Ok(Some(if peer == 0 {
+            RelayEvent::Top(msg.map_err(|e| TransportError::Gone(format!("rank 0 sent {e}")))?)
+        } else {
+            RelayEvent::Member { peer, msg }
+        }))
+    }
+    fn send_top(&mut self, msg: &Message) -> Result<(), TransportError> {
+        self.send_member(0, msg)
+    }
+    fn send_member(&mut self, peer: PeerId, msg: &Message) -> Result<(), TransportError> {
+        let bytes = msg.encode();
+        self.world
+            .process_at_rank(peer as i32)
+            .send_with_tag(&bytes[..], msg.kind() as i32);
+        Ok(())
     }
 }

@@ -5,8 +5,9 @@
 use super::peer::Peer;
 use super::protocol::{Loaded, Traced};
 
-/// Most render threads a worker may claim; more is a lie that would hand it the frame.
-pub const MAX_WORKER_THREADS: u32 = 4096;
+/// Most render threads a worker may claim (a group leader claims its group's): more is a lie
+/// that would hand it too much of the frame.
+pub const MAX_WORKER_THREADS: u32 = 1 << 16;
 
 /// A worker's `Loaded`.
 pub fn check_loaded(l: &Loaded) -> Result<(), String> {
@@ -21,7 +22,7 @@ pub fn check_loaded(l: &Loaded) -> Result<(), String> {
 
 /// A result from `peer`, against the task it was given.
 pub fn check_traced(peer: &Peer, t: &Traced) -> Result<(), String> {
-    let (got, id) = (&t.task, t.task.id);
+    let id = t.task.id;
     let Some(given) = peer.in_flight.get(&id) else {
         return Err(if peer.returned.contains(&id) {
             format!("a second result for task {id}")
@@ -29,7 +30,12 @@ pub fn check_traced(peer: &Peer, t: &Traced) -> Result<(), String> {
             format!("a result for task {id}, which it was not given")
         });
     };
-    let want = &given.task;
+    check_answer(&given.task, t)
+}
+
+/// A result against the task `want` it answers (same id): its pixels, samples and sums.
+pub fn check_answer(want: &super::protocol::Task, t: &Traced) -> Result<(), String> {
+    let (got, id) = (&t.task, t.task.id);
     if got.rect != want.rect {
         return Err(format!(
             "a result for task {id} covers {}x{} pixels at ({}, {}), the task {}x{} at ({}, {})",

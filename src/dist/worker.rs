@@ -4,9 +4,10 @@
 //! render threads pull pieces from a local queue, and the thread that finishes a task's last
 //! piece posts the task's result to the main thread's inbox. The main thread blocks on that inbox (or, for
 //! MPI, on the transport's wait), so it costs nothing while the render threads work.
+use super::assembly::Assembly;
 use super::hash;
 use super::pieces;
-use super::protocol::{FileHash, Load, Loaded, Message, Task, TaskStats, Traced};
+use super::protocol::{FileHash, Load, Loaded, Message, Task, Traced};
 use super::transport::{TransportError, WorkerEvent, WorkerLink};
 use crate::integrator::Scratch;
 use crate::os::{Root, host};
@@ -236,67 +237,6 @@ fn unexpected(ev: WorkerEvent) -> WorkerError {
 /// A piece of a task for a render thread: the task's assembly and the rectangle to render.
 type Piece = (Arc<Mutex<Assembly>>, Rect);
 
-/// A task's result, filled in as its pieces finish.
-struct Assembly {
-    traced: Traced,
-    /// Pieces not yet rendered.
-    left: usize,
-}
-
-impl Assembly {
-    fn new(task: Task, pieces: usize) -> Self {
-        let n = task.rect.pixel_count() as usize;
-        Assembly {
-            traced: Traced {
-                task,
-                sum: vec![[0.0; 3]; n],
-                sum_sq: vec![[0.0; 3]; n],
-                stats: TaskStats::default(),
-            },
-            left: pieces,
-        }
-    }
-
-    /// What is left in an assembly once its result went out.
-    fn spent() -> Traced {
-        Traced {
-            task: Task {
-                id: 0,
-                rect: Rect {
-                    x: 0,
-                    y: 0,
-                    w: 0,
-                    h: 0,
-                },
-                samples: 0..0,
-            },
-            sum: Vec::new(),
-            sum_sq: Vec::new(),
-            stats: TaskStats::default(),
-        }
-    }
-
-    /// Puts the sums of `piece` (a rectangle inside the task's) in place, with what it cost;
-    /// the finished result once this was the last piece.
-    fn put(&mut self, piece: Rect, r: &TileResult, seconds: f64) -> Option<Traced> {
-        let task = self.traced.task.rect;
-        for (row, y) in (piece.y..piece.y + piece.h).enumerate() {
-            let src = &r.pixels[row * piece.w as usize..][..piece.w as usize];
-            let at = ((y - task.y) * task.w + (piece.x - task.x)) as usize;
-            for (k, p) in src.iter().enumerate() {
-                self.traced.sum[at + k] = p.sum.map(|v| v as f32);
-                self.traced.sum_sq[at + k] = p.sum_sq.map(super::protocol::wire_spread);
-            }
-        }
-        let st = &mut self.traced.stats;
-        st.rays += r.rays;
-        st.nan_samples += r.nan_samples;
-        st.busy_seconds += seconds;
-        self.left -= 1;
-        (self.left == 0).then(|| std::mem::replace(&mut self.traced, Assembly::spent()))
-    }
-}
-
 /// Renders `rect` of `task`, and how long that took.
 fn render_piece(
     scene: &Scene,
@@ -322,7 +262,7 @@ pub fn trace(
     let rect = task.rect;
     let (r, seconds) = render_piece(scene, camera, settings, &task, rect, scratch);
     Assembly::new(task, 1)
-        .put(rect, &r, seconds)
+        .put_tile(rect, &r, seconds)
         .expect("one piece")
 }
 
@@ -341,7 +281,7 @@ fn render_thread(
             Err(_) => return,
         };
         let Ok((assembly, rect)) = piece else { return };
-        let task = lock(&assembly).traced.task.clone();
+        let task = lock(&assembly).task().clone();
         let result = std::panic::catch_unwind(AssertUnwindSafe(|| {
             if panic_at == Some(task.id) {
                 panic!("DISTRAY_TEST_PANIC_TASK: task {} panics", task.id);
@@ -349,7 +289,7 @@ fn render_thread(
             render_piece(scene, camera, settings, &task, rect, &mut scratch)
         }));
         let done = match result {
-            Ok((r, seconds)) => lock(&assembly).put(rect, &r, seconds),
+            Ok((r, seconds)) => lock(&assembly).put_tile(rect, &r, seconds),
             Err(panic) => {
                 let msg = panic
                     .downcast_ref::<&str>()

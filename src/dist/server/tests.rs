@@ -281,7 +281,7 @@ fn a_negative_colour_drops_the_peer_naming_the_pixel() {
 fn too_many_threads_drop_the_peer_before_it_gets_work() {
     assert_dropped_for(
         &|p, _| p.loaded(MAX_WORKER_THREADS + 1),
-        "worker thread 1: it claims 4097 render threads (at most 4096)",
+        "worker thread 1: it claims 65537 render threads (at most 65536)",
     );
 }
 
