@@ -135,6 +135,43 @@ fn mpi_rank_0_killed_resumes_to_the_same_bytes() {
     assert!(read(&out) == want, "the resumed image differs");
 }
 
+/// The same with rank 0 serving group leaders (`--group-size 3` on 8 ranks): the checkpoint
+/// holds every task the groups finished, and the resumed image is the uninterrupted one.
+#[cfg(feature = "mpi")]
+#[test]
+fn mpi_groups_rank_0_killed_resume_to_the_same_bytes() {
+    let dir = temp_dir("ckpt-mpi-groups");
+    let want = reference(&dir, &[]);
+    let out = dir.join("out.exr");
+    let ck = dir.join("out.ckpt");
+    let (o, c) = (out.to_str().unwrap(), ck.to_str().unwrap());
+    let mut job = mpi_checkpointing(
+        8,
+        SCENE,
+        &[&ARGS[..], &["--group-size", "3"]].concat(),
+        &out,
+        &ck,
+    );
+    let rank0 = find_rank(0, o);
+    kill(rank0, "-KILL");
+    let st = job.wait().unwrap();
+    assert!(!st.success(), "mpirun reports the lost rank");
+    assert!(!out.exists());
+    let mut args = ARGS.to_vec();
+    args.extend([
+        "--threads",
+        "1",
+        "--group-size",
+        "3",
+        "--checkpoint",
+        c,
+        "--resume",
+        c,
+    ]);
+    mpi_render_ok(8, SCENE, &out, &args);
+    assert!(read(&out) == want, "the resumed image differs");
+}
+
 #[test]
 fn another_render_or_a_damaged_checkpoint_is_refused() {
     let dir = temp_dir("ckpt-refuse");

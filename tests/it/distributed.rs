@@ -67,6 +67,78 @@ fn every_transport_and_rank_count_gives_the_same_bytes() {
     assert_ne!(read(&other), read(&d.join("whitted-t1.exr")));
 }
 
+/// Groups of ranks under leaders (`--group-size`) give the bytes of a local render, for both
+/// integrators and with the ranks of no group beside the groups; rank 0 then serves the
+/// leaders, not every rank.
+#[cfg(feature = "mpi")]
+#[test]
+fn mpi_groups_give_the_same_bytes_as_a_local_render() {
+    let d = temp_dir("groups");
+    for integrator in ["path", "whitted"] {
+        let reference = d.join(format!("{integrator}-local.exr"));
+        render(&reference, &["--integrator", integrator, "--threads", "1"]);
+        // np 8 in groups of 3: leaders 1 and 4, rank 7 alone; np 16 in pairs: 7 leaders and 15.
+        for (np, size, served) in [(8, "3", 3), (16, "2", 8)] {
+            let out = d.join(format!("{integrator}-np{np}-g{size}.exr"));
+            let stats = d.join(format!("{integrator}-np{np}-g{size}.json"));
+            let o = mpi_render_small(
+                np,
+                &out,
+                &[
+                    "--integrator",
+                    integrator,
+                    "--group-size",
+                    size,
+                    "--stats",
+                    stats.to_str().unwrap(),
+                ],
+                &[],
+            );
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(o.status.success(), "np {np}, groups of {size}: {err}");
+            assert!(err.contains(&format!("in groups of {size}")), "{err}");
+            assert!(
+                read(&out) == read(&reference),
+                "{integrator}: np {np} in groups of {size} differs from the local render"
+            );
+            let json: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+            assert_eq!(json["ranks"], np, "{json}");
+            let workers = json["workers"].as_array().unwrap();
+            assert_eq!(workers.len(), served, "{json}");
+            let groups = workers.iter().filter(|w| {
+                let name = w["name"].as_str().unwrap();
+                name.contains("group of rank")
+            });
+            assert_eq!(groups.count(), served - 1, "{json}");
+        }
+    }
+}
+
+/// `--group-size 1` names no leader and is refused on every rank; outside MPI the flag has no
+/// ranks to group and is refused too.
+#[test]
+fn a_group_size_that_cannot_be_used_is_refused() {
+    let d = temp_dir("groups-bad");
+    let out = d.join("x.exr");
+    let o = distray_cmd(60)
+        .current_dir(ROOT)
+        .args(["render", CORNELL, "--quiet", "--group-size", "2", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("--group-size"), "{err}");
+    #[cfg(feature = "mpi")]
+    {
+        let o = mpi_render_small(3, &out, &["--group-size", "1"], &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{err}");
+        assert!(err.contains("--group-size 1: use 0"), "{err}");
+    }
+    assert!(!out.exists());
+}
+
 #[test]
 fn a_worker_joining_mid_render_takes_work() {
     let d = temp_dir("late");
