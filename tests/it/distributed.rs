@@ -354,6 +354,53 @@ fn an_mpi_rank_whose_files_differ_is_refused_and_the_render_goes_on() {
     }
 }
 
+/// Under a group leader, a rank whose files differ is left out as rank 0 leaves one out: the
+/// leader names the rank and the file, and its group renders on without it.
+#[cfg(feature = "mpi")]
+#[test]
+fn a_rank_whose_files_differ_is_left_out_of_its_group() {
+    let (good, bad) = cornell_copies("mpihash-group");
+    let out = good.join("o.exr");
+    let reference = good.join("r.exr");
+    render(&reference, &[]);
+    let mut args = vec![
+        "render",
+        "scenes/cornell.toml",
+        "--quiet",
+        "--group-size",
+        "3",
+    ];
+    args.extend(SMALL);
+    args.extend(["-o", out.to_str().unwrap()]);
+    // Ranks 0-2 in the good copy, rank 3 (the second of rank 1's group) in the bad one.
+    let mut c = std::process::Command::new("timeout");
+    strip_launcher_env(&mut c);
+    c.args(["300", "mpirun", "--oversubscribe", "-np", "3", "-wdir"])
+        .arg(&good)
+        .arg(env!("CARGO_BIN_EXE_distray"))
+        .args(&args)
+        .args([":", "-np", "1", "-wdir"])
+        .arg(&bad)
+        .arg(env!("CARGO_BIN_EXE_distray"))
+        .args(&args)
+        .env("DISTRAY_MPI_LOAD", "disk")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+    let o = c.output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("rank 3 takes no part")
+            && err.contains("scenes/assets/cornell/large-box.obj")
+            && err.contains("differs"),
+        "the leader does not name the rank and the file: {err}"
+    );
+    assert!(
+        read(&reference) == read(&out),
+        "the render differs from the local one"
+    );
+}
+
 /// The scene's files are read by rank 0 alone and broadcast: worker ranks started in an empty
 /// folder render the local bytes (OBJ, MTL, PNG textures and PLY; glTF with its buffer).
 #[cfg(feature = "mpi")]
