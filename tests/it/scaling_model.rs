@@ -230,7 +230,7 @@ fn rust_cut() -> Vec<String> {
         let r = t.rect;
         let n = pieces::count(r, threads as usize);
         let mut line = format!("{} {} {} {} {n}", r.x, r.y, r.w, r.h);
-        if k % 16 == 0 {
+        if k.is_multiple_of(16) {
             for p in pieces::split(r, n) {
                 line += &format!(" {},{},{},{}", p.x, p.y, p.w, p.h);
             }
