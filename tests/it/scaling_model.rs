@@ -35,17 +35,16 @@ fn value(expr: &str) -> f64 {
         .unwrap_or_else(|e| panic!("`{expr}` is not a number: {e}"))
 }
 
-/// `[pub] const NAME: TYPE = EXPR;` at the start of a line of Rust.
+/// `[pub] const NAME: TYPE = EXPR;` at the start of a line of Rust, for numeric EXPRs (not
+/// calls such as `Duration::from_secs(2)`).
 fn rust_consts(src: &str) -> BTreeMap<String, f64> {
     src.lines()
         .filter_map(|l| {
             let l = l.strip_prefix("pub ").unwrap_or(l);
             let (name, rest) = l.strip_prefix("const ")?.split_once(':')?;
             let (_, expr) = rest.split_once('=')?;
-            Some((
-                name.trim().to_string(),
-                value(expr.trim_end().strip_suffix(';')?),
-            ))
+            let expr = expr.trim_end().strip_suffix(';')?;
+            (!expr.contains('(')).then(|| (name.trim().to_string(), value(expr)))
         })
         .collect()
 }
@@ -120,9 +119,12 @@ fn the_model_counts_a_trace_message_as_the_protocol_does() {
 
 #[test]
 fn the_parsers_read_both_languages() {
-    let rust = rust_consts("/// doc\nconst A: u64 = 1 << 12;\npub const B: f64 = 20e-6;\n");
+    let rust = rust_consts(
+        "/// doc\nconst A: u64 = 1 << 12;\npub const B: f64 = 20e-6;\nconst C: D = D::f(2);\n",
+    );
     assert_eq!(rust["A"], 4096.0);
     assert_eq!(rust["B"], 20e-6);
+    assert!(!rust.contains_key("C"));
     let py = python_consts("A = 1 << 12\nB = 0.25  # note\nC = 3 + 32\nlower = 1\nD = f(x)\n");
     assert_eq!((py["A"], py["B"], py["C"]), (4096.0, 0.25, 35.0));
     assert!(!py.contains_key("lower") && !py.contains_key("D"));
@@ -140,6 +142,35 @@ fn the_model_cuts_pieces_with_the_workers_constants() {
             python.get(&format!("PIECES_{name}")),
             Some(v),
             "scripts/scaling_model's PIECES_{name} differs from src/dist/pieces.rs's {name} ({v})"
+        );
+    }
+}
+
+#[test]
+fn the_model_leads_groups_as_the_relay_does() {
+    // relay.rs: each rank kept AHEAD pieces ahead; groups.rs: groups of AUTO_SIZE ranks
+    // above AUTO_ABOVE worker ranks.
+    let python = python_consts(&read("scripts/scaling_model"));
+    let relay = rust_consts(&read("src/dist/relay.rs"));
+    assert_eq!(
+        python.get("RELAY_AHEAD"),
+        relay.get("AHEAD"),
+        "relay.rs's AHEAD"
+    );
+    assert!(
+        relay.contains_key("AHEAD"),
+        "relay.rs has no AHEAD: {relay:?}"
+    );
+    let groups = rust_consts(&read("src/dist/groups.rs"));
+    for name in ["AUTO_SIZE", "AUTO_ABOVE"] {
+        assert!(
+            groups.contains_key(name),
+            "groups.rs has no {name}: {groups:?}"
+        );
+        assert_eq!(
+            python.get(&format!("GROUPS_{name}")),
+            groups.get(name),
+            "scripts/scaling_model's GROUPS_{name} differs from src/dist/groups.rs's {name}"
         );
     }
 }
