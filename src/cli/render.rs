@@ -13,7 +13,7 @@ pub struct RenderArgs {
     /// Under MPI: ranks in groups of this many, each led by its first rank, which hands out
     /// the group's work and merges its results, so that rank 0 serves the groups, not every
     /// rank; 0 for no groups. The image is the same either way [default: groups of 16 above
-    /// 256 worker ranks, else none].
+    /// 4096 worker ranks, else none].
     #[arg(long, value_name = "RANKS")]
     pub group_size: Option<u32>,
 }

@@ -7,8 +7,11 @@
 //! last, when `size` does not divide N) is a plain worker of rank 0. Every rank computes the
 //! same layout from the world's size and the command line, so nothing is exchanged for it.
 
-/// Groups switch on by themselves above this many worker ranks ...
-pub const AUTO_ABOVE: usize = 256;
+/// Groups switch on by themselves above this many worker ranks. The scaling model
+/// (`docs/scaling.md`, *Hierarchy*) finds these groups (leaders that render nothing, pieces
+/// cut four per rank) as efficient as one level only at 4096 workers, where they halve rank
+/// 0's load, and less efficient from 512 to 2048 (at 1024 spp); below that, one level ...
+pub const AUTO_ABOVE: usize = 4096;
 /// ... with this many ranks each (a leader and 15 renderers).
 pub const AUTO_SIZE: u32 = 16;
 
