@@ -340,6 +340,7 @@ impl Watch {
             }),
             task_timeout: None,
             worker_wait: None,
+            send_files: None,
         }
     }
 }

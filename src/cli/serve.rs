@@ -41,7 +41,7 @@ pub fn run(a: ServeArgs) -> Result<()> {
     };
     let worker_wait = seconds_flag("--worker-wait", a.worker_wait)?;
     let (config, root) = a.tcp.resolve()?;
-    let job = Job::prepare_in(&a.job, Some(root))?;
+    let job = Job::prepare_in(&a.job, Some(root.clone()))?;
     let load = job.load_message()?;
     let mut tcp = TcpServer::bind(&a.listen, config).map_err(anyhow::Error::msg)?;
     eprintln!("distray: listening on {}", tcp.local_addr());
@@ -49,6 +49,7 @@ pub fn run(a: ServeArgs) -> Result<()> {
     let mut opts = watch.options(a.wait_workers);
     opts.task_timeout = task_timeout;
     opts.worker_wait = (!worker_wait.is_zero()).then_some(worker_wait);
+    opts.send_files = Some(root);
     let (film, report) = serve(&mut tcp, &load, &opts)?;
     watch.bar.finish_and_clear();
     job.finish(&film, &report)

@@ -2,6 +2,7 @@
 //! its figures for the report.
 use super::protocol::Task;
 use super::report::WorkerStats;
+use super::upload::Upload;
 use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 
@@ -29,6 +30,8 @@ pub struct Peer {
     pub taken: HashSet<u64>,
     /// Tasks whose results it returned: a second result for one is a protocol violation.
     pub returned: HashSet<u64>,
+    /// The scene's files it lacks, being sent to it (after its `Fetch`).
+    pub upload: Option<Upload>,
 }
 
 impl Peer {
@@ -44,6 +47,7 @@ impl Peer {
             stalled: false,
             taken: HashSet::new(),
             returned: HashSet::new(),
+            upload: None,
         }
     }
 

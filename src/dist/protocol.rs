@@ -20,8 +20,10 @@ use std::ops::Range;
 
 /// Bumped whenever an encoding or its meaning changes. 2: `Traced::sum_sq` carries each
 /// pixel's spread estimate ([`crate::render::film::task_spread`]), no longer its
-/// sum of squared samples. 4: the spread travels in bfloat16.
-pub const VERSION: u16 = 4;
+/// sum of squared samples. 3: `Load::camera_node`. 4: the spread travels in bfloat16.
+/// 5: `Fetch`, `FileChunk` and `ChunkAck` (a worker without the scene's files receives them
+/// from the server), and `Failed` from the server (it cannot send a file).
+pub const VERSION: u16 = 5;
 
 /// The default limit on one frame, checked before anything is allocated.
 pub const DEFAULT_MAX_FRAME: usize = 64 << 20;
@@ -85,6 +87,45 @@ pub struct Loaded {
     pub host: String,
 }
 
+/// Worker → server, after `Load`: send these files, which this worker lacks or holds in
+/// another version, in chunks of at most `max_chunk` bytes (what fits in the worker's frame
+/// limit).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Fetch {
+    pub max_chunk: u32,
+    /// Indices into `Load::files`, strictly ascending; the server sends the files in this
+    /// order.
+    pub files: Vec<u32>,
+}
+
+impl Fetch {
+    /// The smallest `max_chunk` a server accepts: smaller chunks would only cost messages.
+    pub const MIN_CHUNK: u32 = 4096;
+}
+
+/// Server → worker: bytes `offset..offset + bytes.len()` of file `index` of `Load::files`,
+/// which is `total` bytes long. A file's chunks come in order, one file after the other; an
+/// empty file is one empty chunk.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FileChunk {
+    pub index: u32,
+    pub offset: u64,
+    pub total: u64,
+    pub bytes: Vec<u8>,
+}
+
+impl FileChunk {
+    /// A chunk's payload beyond its bytes: the header, index, offset, total and length.
+    pub const OVERHEAD: usize = HEADER_LEN + 4 + 8 + 8 + 4;
+
+    /// The largest chunk of file bytes whose frame stays within `max_frame`.
+    pub fn max_bytes_within(max_frame: usize) -> u32 {
+        max_frame
+            .saturating_sub(Self::OVERHEAD)
+            .min(u32::MAX as usize) as u32
+    }
+}
+
 /// Every message of the protocol.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Message {
@@ -93,9 +134,18 @@ pub enum Message {
     Quit,
     Loaded(Loaded),
     Traced(Box<Traced>),
-    /// The worker cannot go on (it cannot load the scene, or its files differ).
+    /// The worker cannot go on (it cannot load the scene, or its files differ); or, from the
+    /// server to a worker it drops, the server cannot go on with it (it cannot send a file).
     Failed {
         reason: String,
+    },
+    Fetch(Fetch),
+    FileChunk(FileChunk),
+    /// Worker → server: the chunk at `offset` of file `index` is written; the server may send
+    /// another.
+    ChunkAck {
+        index: u32,
+        offset: u64,
     },
 }
 
@@ -109,6 +159,9 @@ pub enum Kind {
     Loaded = 4,
     Traced = 5,
     Failed = 6,
+    Fetch = 7,
+    FileChunk = 8,
+    ChunkAck = 9,
 }
 
 impl Kind {
@@ -120,6 +173,9 @@ impl Kind {
             4 => Kind::Loaded,
             5 => Kind::Traced,
             6 => Kind::Failed,
+            7 => Kind::Fetch,
+            8 => Kind::FileChunk,
+            9 => Kind::ChunkAck,
             _ => return None,
         })
     }
@@ -134,6 +190,9 @@ impl Message {
             Message::Loaded(_) => Kind::Loaded,
             Message::Traced(_) => Kind::Traced,
             Message::Failed { .. } => Kind::Failed,
+            Message::Fetch(_) => Kind::Fetch,
+            Message::FileChunk(_) => Kind::FileChunk,
+            Message::ChunkAck { .. } => Kind::ChunkAck,
         }
     }
 
@@ -156,6 +215,9 @@ impl Message {
                 Message::Loaded(l) => 4 + 4 + l.host.len(),
                 Message::Traced(t) => t.body_len(),
                 Message::Failed { reason } => 4 + reason.len(),
+                Message::Fetch(f) => 4 + 4 + 4 * f.files.len(),
+                Message::FileChunk(c) => FileChunk::OVERHEAD - HEADER_LEN + c.bytes.len(),
+                Message::ChunkAck { .. } => 4 + 8,
             }
     }
 
@@ -202,6 +264,24 @@ impl Message {
                 w.bf16s(&t.sum_sq);
             }
             Message::Failed { reason } => w.str(reason),
+            Message::Fetch(f) => {
+                w.u32(f.max_chunk);
+                w.u32(f.files.len() as u32);
+                for &i in &f.files {
+                    w.u32(i);
+                }
+            }
+            Message::FileChunk(c) => {
+                w.u32(c.index);
+                w.u64(c.offset);
+                w.u64(c.total);
+                w.u32(c.bytes.len() as u32);
+                w.raw(&c.bytes);
+            }
+            Message::ChunkAck { index, offset } => {
+                w.u32(*index);
+                w.u64(*offset);
+            }
         }
         debug_assert_eq!(w.bytes.len() - start, self.encoded_len());
         *out = w.bytes;
@@ -299,6 +379,12 @@ impl Message {
             Kind::Failed => Message::Failed {
                 reason: r.str("reason")?,
             },
+            Kind::Fetch => Message::Fetch(read_fetch(&mut r)?),
+            Kind::FileChunk => Message::FileChunk(read_chunk(&mut r)?),
+            Kind::ChunkAck => Message::ChunkAck {
+                index: r.u32("file index")?,
+                offset: r.u64("offset")?,
+            },
         };
         r.finish()?;
         Ok(msg)
@@ -365,6 +451,49 @@ fn read_settings(r: &mut Reader) -> Result<Settings, DecodeError> {
     };
     s.validate().map_err(DecodeError::Invalid)?;
     Ok(s)
+}
+
+fn read_fetch(r: &mut Reader) -> Result<Fetch, DecodeError> {
+    let max_chunk = r.u32("largest chunk")?;
+    let n = r.u32("file count")? as usize;
+    // Four bytes each: refuse counts the payload cannot hold before reserving anything.
+    if n > r.remaining() / 4 {
+        return Err(DecodeError::Invalid(format!(
+            "{n} file indices cannot fit in {} bytes",
+            r.remaining()
+        )));
+    }
+    let mut files = Vec::with_capacity(n);
+    for _ in 0..n {
+        let i = r.u32("file index")?;
+        if files.last().is_some_and(|&last| i <= last) {
+            return Err(DecodeError::Invalid(format!(
+                "file indices not strictly ascending ({} then {i})",
+                files.last().expect("checked")
+            )));
+        }
+        files.push(i);
+    }
+    Ok(Fetch { max_chunk, files })
+}
+
+fn read_chunk(r: &mut Reader) -> Result<FileChunk, DecodeError> {
+    let index = r.u32("file index")?;
+    let offset = r.u64("offset")?;
+    let total = r.u64("file size")?;
+    let len = r.u32("chunk length")?;
+    if offset.checked_add(len as u64).is_none_or(|end| end > total) {
+        return Err(DecodeError::Invalid(format!(
+            "a chunk of {len} bytes at {offset} of a file of {total}"
+        )));
+    }
+    let bytes = r.take(len as usize, "chunk bytes")?.to_vec();
+    Ok(FileChunk {
+        index,
+        offset,
+        total,
+        bytes,
+    })
 }
 
 fn write_task(w: &mut Writer, t: &Task) {
@@ -474,6 +603,30 @@ mod tests {
             traced(),
             Message::Failed {
                 reason: "scenes/cornell.toml: content differs".into(),
+            },
+            Message::Fetch(Fetch {
+                max_chunk: 1 << 20,
+                files: vec![0, 2, 7],
+            }),
+            Message::Fetch(Fetch {
+                max_chunk: Fetch::MIN_CHUNK,
+                files: vec![],
+            }),
+            Message::FileChunk(FileChunk {
+                index: 2,
+                offset: 4096,
+                total: 4101,
+                bytes: b"tail\n".to_vec(),
+            }),
+            Message::FileChunk(FileChunk {
+                index: 0,
+                offset: 0,
+                total: 0,
+                bytes: vec![],
+            }),
+            Message::ChunkAck {
+                index: 2,
+                offset: u64::MAX,
             },
         ]
     }
@@ -615,6 +768,70 @@ mod tests {
     }
 
     #[test]
+    fn hostile_fetches_and_chunks_are_refused_before_allocating() {
+        let invalid = |w: &Writer| {
+            let e = Message::decode(&w.bytes).unwrap_err();
+            assert!(matches!(e, DecodeError::Invalid(_)), "{e}");
+            e.to_string()
+        };
+        // A Fetch claiming 2^32-1 files in a tiny frame.
+        let mut w = Writer::default();
+        w.u16(VERSION);
+        w.u8(Kind::Fetch as u8);
+        w.u32(1 << 20);
+        w.u32(u32::MAX);
+        w.u32(0);
+        assert!(invalid(&w).contains("cannot fit"));
+        // Indices out of order, or twice.
+        for pair in [[3, 1], [2, 2]] {
+            let mut w = Writer::default();
+            w.u16(VERSION);
+            w.u8(Kind::Fetch as u8);
+            w.u32(1 << 20);
+            w.u32(2);
+            pair.iter().for_each(|&i| w.u32(i));
+            assert!(invalid(&w).contains("ascending"));
+        }
+        // A chunk of 4 GiB in a tiny frame: truncated, nothing reserved.
+        let chunk = |offset: u64, total: u64, len: u32| {
+            let mut w = Writer::default();
+            w.u16(VERSION);
+            w.u8(Kind::FileChunk as u8);
+            w.u32(0);
+            w.u64(offset);
+            w.u64(total);
+            w.u32(len);
+            w.raw(b"abcd");
+            w
+        };
+        assert!(matches!(
+            Message::decode(&chunk(0, u64::MAX, u32::MAX).bytes),
+            Err(DecodeError::Truncated { .. })
+        ));
+        // Bytes past the size the chunk announces, and an offset that overflows.
+        assert!(invalid(&chunk(2, 5, 4)).contains("of a file of 5"));
+        assert!(invalid(&chunk(u64::MAX - 1, u64::MAX, 4)).contains("at 18446744073709551614"));
+        assert_eq!(
+            Message::decode(&chunk(1, 5, 4).bytes).unwrap(),
+            Message::FileChunk(FileChunk {
+                index: 0,
+                offset: 1,
+                total: 5,
+                bytes: b"abcd".to_vec()
+            })
+        );
+        assert_eq!(FileChunk::max_bytes_within(1 << 20), (1 << 20) - 27);
+        assert_eq!(FileChunk::max_bytes_within(10), 0);
+        let c = Message::FileChunk(FileChunk {
+            index: 1,
+            offset: 0,
+            total: 3,
+            bytes: vec![1, 2, 3],
+        });
+        assert_eq!(c.encoded_len(), FileChunk::OVERHEAD + 3);
+    }
+
+    #[test]
     fn a_pixel_count_that_does_not_match_the_rectangle_is_refused() {
         let mut bytes = traced().encode();
         bytes.truncate(bytes.len() - PIXEL_BYTES as usize);
@@ -659,7 +876,7 @@ mod tests {
                 .collect();
             if len >= 3 {
                 bytes[..2].copy_from_slice(&VERSION.to_le_bytes());
-                bytes[2] = 1 + (len % 6) as u8;
+                bytes[2] = 1 + (len % 9) as u8;
             }
             let _ = Message::decode(&bytes);
         }

@@ -83,6 +83,10 @@ pub struct DistReport {
     pub server_cpu_seconds: f64,
     pub bytes_sent: u64,
     pub bytes_received: u64,
+    /// Scene files sent to workers that lacked them, and their bytes (TCP; in `bytes_sent`
+    /// too).
+    pub files_sent: u64,
+    pub file_bytes_sent: u64,
     pub tasks: u64,
     /// Tasks handed out again because their worker left, failed, broke the protocol or
     /// stalled past the task timeout.

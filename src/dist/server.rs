@@ -15,6 +15,7 @@ use super::schedule::{Crew, Scheduler};
 use super::start::{Before, Start};
 pub use super::timeout::MIN_TASK_TIMEOUT;
 use super::timeout::TaskTimeout;
+use super::upload;
 use super::transport::{PeerId, Peers, ServerEvent, ServerTransport};
 pub use super::validate::MAX_WORKER_THREADS;
 use super::validate::{check_loaded, check_traced};
@@ -82,6 +83,9 @@ pub struct ServeOptions<'a> {
     /// With no worker connected for this long, stop (with a checkpoint if there are any);
     /// `None`: wait for ever. Only where workers can join (TCP).
     pub worker_wait: Option<Duration>,
+    /// Answer a worker's `Fetch` with the files of `Load`, read under this folder (`serve
+    /// --root`; see [`super::upload`]); `None`: a worker that asks is dropped.
+    pub send_files: Option<crate::os::Root>,
 }
 
 impl<'a> ServeOptions<'a> {
@@ -100,6 +104,7 @@ impl<'a> ServeOptions<'a> {
             checkpoint: None,
             task_timeout: None,
             worker_wait: None,
+            send_files: None,
         }
     }
 }
@@ -510,8 +515,31 @@ impl<T: ServerTransport> Server<'_, T> {
                 let _ = self.transport.peers().send(peer, &Message::Quit);
                 self.drop_peer(peer, &reason);
             }
+            msg @ Message::Fetch(_) if p.ready_at.is_none() => self.upload(peer, msg),
+            msg @ Message::ChunkAck { .. } => self.upload(peer, msg),
             other => {
                 let why = format!("unexpected {:?} message", other.kind());
+                self.drop_peer(peer, &why);
+            }
+        }
+    }
+
+    /// A worker's `Fetch` or `ChunkAck`: the next chunks of the files it lacks.
+    fn upload(&mut self, peer: PeerId, msg: Message) {
+        let Some(p) = self.peers.get_mut(&peer) else {
+            return;
+        };
+        let peers = self.transport.peers();
+        let mut send = |m: &Message| peers.send(peer, m).map_err(|e| e.to_string());
+        let root = self.opts.send_files.as_ref();
+        match upload::on_message(&mut p.upload, root, self.load, &p.name, msg, &mut send) {
+            Ok(sent) => {
+                self.report.files_sent += sent.files;
+                self.report.file_bytes_sent += sent.bytes;
+            }
+            Err(why) => {
+                let reason = format!("dropped by the server: {why}");
+                let _ = self.transport.peers().send(peer, &Message::Failed { reason });
                 self.drop_peer(peer, &why);
             }
         }

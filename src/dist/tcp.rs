@@ -11,6 +11,8 @@
 //! frame once its first byte has arrived (a slowloris peer is dropped, and in any case blocks
 //! only its own thread). Writes time out too, so a peer that stops reading cannot block the
 //! server loop. A frame's length is checked against the limit before anything is allocated.
+//! A worker's reader queues at most [`MAX_QUEUED_CHUNKS`] bytes of file chunks for its main
+//! thread, so a server cannot fill the worker's memory with them either.
 use super::frame::{FrameError, read_frame, read_message, write_frame, write_message};
 use super::handshake::{MAX_HANDSHAKE_FRAME, ServerHandshake, WorkerHandshake};
 use super::hub::{Hub, HubEvent, PeerSender};
@@ -22,7 +24,7 @@ use std::io::{self, BufRead, BufReader, Read};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::mpsc::Sender;
+use std::sync::mpsc::{Receiver, Sender};
 use std::time::{Duration, Instant};
 
 /// Most connections allowed in their handshake at once; more are closed on arrival.
@@ -384,6 +386,61 @@ impl Drop for TcpServer {
 /// A worker's connection to the server.
 pub struct TcpLink {
     stream: TcpStream,
+    chunks: Arc<ChunkGate>,
+}
+
+/// Most bytes of file chunks that the reader thread queues for the worker's main thread.
+pub const MAX_QUEUED_CHUNKS: usize = 16 << 20;
+
+/// Bytes of file chunks read from the server and not yet taken by the worker's main thread.
+/// The reader thread stops reading while they exceed [`MAX_QUEUED_CHUNKS`] (one chunk is
+/// always let through), so a server that sends chunks faster than the worker stores them is
+/// held back by TCP instead of filling the worker's memory.
+#[derive(Default)]
+struct ChunkGate {
+    /// Bytes queued, and whether the link is closed.
+    state: std::sync::Mutex<(usize, bool)>,
+    freed: std::sync::Condvar,
+}
+
+impl ChunkGate {
+    fn lock(&self) -> std::sync::MutexGuard<'_, (usize, bool)> {
+        self.state
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// Waits for room for `n` bytes and takes it; false once the link is closed.
+    fn admit(&self, n: usize) -> bool {
+        let mut s = self.lock();
+        while !s.1 && s.0 > 0 && s.0 + n > MAX_QUEUED_CHUNKS {
+            s = self
+                .freed
+                .wait(s)
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+        }
+        s.0 += n;
+        !s.1
+    }
+
+    fn release(&self, n: usize) {
+        let mut s = self.lock();
+        s.0 = s.0.saturating_sub(n);
+        self.freed.notify_all();
+    }
+
+    fn close(&self) {
+        self.lock().1 = true;
+        self.freed.notify_all();
+    }
+}
+
+/// The bytes a message holds for the [`ChunkGate`].
+fn chunk_bytes(ev: &WorkerEvent) -> usize {
+    match ev {
+        WorkerEvent::Server(Message::FileChunk(c)) => c.bytes.len(),
+        _ => 0,
+    }
 }
 
 impl TcpLink {
@@ -424,6 +481,8 @@ impl TcpLink {
             .map_err(|e| format!("{addr}: {e}"))?;
         reader.expire_in(None);
         let max_frame = config.max_frame;
+        let chunks = Arc::new(ChunkGate::default());
+        let gate = chunks.clone();
         std::thread::Builder::new()
             .name("distray-server-reader".into())
             .spawn(move || {
@@ -439,13 +498,13 @@ impl TcpLink {
                         }
                     };
                     let end = matches!(ev, WorkerEvent::ServerGone(_));
-                    if inbox.send(ev).is_err() || end {
+                    if !gate.admit(chunk_bytes(&ev)) || inbox.send(ev).is_err() || end {
                         return;
                     }
                 }
             })
             .map_err(|e| format!("cannot start the reader thread: {e}"))?;
-        Ok(TcpLink { stream })
+        Ok(TcpLink { stream, chunks })
     }
 }
 
@@ -481,10 +540,51 @@ impl WorkerLink for TcpLink {
         write_message(&mut self.stream, msg)?;
         Ok(())
     }
+
+    /// The inbox's next event, freeing its room in the [`ChunkGate`] if it is a chunk.
+    fn next_event(&mut self, inbox: &Receiver<WorkerEvent>) -> Result<WorkerEvent, TransportError> {
+        let ev = inbox
+            .recv()
+            .map_err(|_| TransportError::Gone("the inbox closed".into()))?;
+        self.chunks.release(chunk_bytes(&ev));
+        Ok(ev)
+    }
 }
 
 impl Drop for TcpLink {
     fn drop(&mut self) {
+        self.chunks.close();
         let _ = self.stream.shutdown(Shutdown::Both);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_chunk_gate_holds_the_reader_back_until_chunks_are_taken() {
+        let gate = Arc::new(ChunkGate::default());
+        // One chunk larger than the limit is let through alone.
+        assert!(gate.admit(MAX_QUEUED_CHUNKS + 1));
+        gate.release(MAX_QUEUED_CHUNKS + 1);
+        assert!(gate.admit(MAX_QUEUED_CHUNKS - 10));
+        let (tx, rx) = std::sync::mpsc::channel();
+        let g = gate.clone();
+        let reader = std::thread::spawn(move || {
+            let admitted = g.admit(11);
+            tx.send(admitted).unwrap();
+            g.admit(MAX_QUEUED_CHUNKS)
+        });
+        assert!(
+            rx.recv_timeout(Duration::from_millis(200)).is_err(),
+            "admitted past the limit"
+        );
+        gate.release(MAX_QUEUED_CHUNKS - 10);
+        assert!(rx.recv_timeout(Duration::from_secs(10)).unwrap());
+        // Waiting again; closing the link wakes it with `false`.
+        std::thread::sleep(Duration::from_millis(50));
+        gate.close();
+        assert!(!reader.join().unwrap());
     }
 }

@@ -5,6 +5,7 @@
 //! piece posts the task's result to the main thread's inbox. The main thread blocks on that inbox (or, for
 //! MPI, on the transport's wait), so it costs nothing while the render threads work.
 use super::assembly::Assembly;
+use super::fetch::{Link, Remote};
 use super::hash;
 use super::pieces;
 use super::protocol::{FileHash, Load, Loaded, Message, Task, Traced};
@@ -53,6 +54,11 @@ impl Scenery<'_> {
 /// Where a worker gets the scene that `Load` names.
 pub trait SceneSource {
     fn load(&self, load: &Load) -> Result<Scenery<'_>, String>;
+    /// As [`load`](Self::load), with the server at hand, for a source that fetches the files
+    /// it lacks ([`Fetching`](super::fetch::Fetching)); the others just load.
+    fn load_from(&self, load: &Load, _server: &mut dyn Remote) -> Result<Scenery<'_>, String> {
+        self.load(load)
+    }
 }
 
 /// A scene already in memory (the in-process transport).
@@ -146,7 +152,13 @@ pub fn run_worker<L: WorkerLink>(
         WorkerEvent::Server(Message::Quit) => return Ok(()),
         other => return Err(unexpected(other)),
     };
-    let scenery = match source.load(&load) {
+    let mut server = Link::new(link, inbox);
+    let loaded = source.load_from(&load, &mut server);
+    if server.quit {
+        // The render ended while this worker was still fetching its files.
+        return Ok(());
+    }
+    let scenery = match loaded {
         Ok(s) => s,
         Err(reason) => {
             link.send(&Message::Failed {

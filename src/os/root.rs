@@ -43,8 +43,15 @@ impl Root {
     }
 
     /// A file a scene names, or given on the command line: its real path (symlinks
-    /// followed), which must lie inside the root.
+    /// followed), which must lie inside the root. A path that a
+    /// [`Redirect`](super::files::Redirect) under the root serves (a worker's fetched copy)
+    /// is its normal form, with no disk access: it need not exist here.
     pub fn check(&self, p: &Path) -> Result<PathBuf, String> {
+        if let Some(served) = super::files::redirected(p)
+            && served.starts_with(&self.dir)
+        {
+            return Ok(served);
+        }
         let real = p
             .canonicalize()
             .map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
@@ -65,6 +72,14 @@ impl Root {
 
     /// A path from the wire: relative, without `..`, and inside the root once resolved.
     pub fn resolve_wire(&self, wire: &str) -> Result<PathBuf, String> {
+        self.check(&self.place_wire(wire)?)
+    }
+
+    /// Where a path from the wire lies under the root, checked as [`resolve_wire`] checks it
+    /// but without touching the disk: relative, without `..`, in its normal form.
+    ///
+    /// [`resolve_wire`]: Self::resolve_wire
+    pub fn place_wire(&self, wire: &str) -> Result<PathBuf, String> {
         let p = Path::new(wire);
         for c in p.components() {
             match c {
@@ -81,10 +96,22 @@ impl Root {
                 }
             }
         }
-        if wire.is_empty() {
-            return Err("an empty path".into());
+        if wire.is_empty() || p.components().all(|c| c == Component::CurDir) {
+            return Err(format!("`{wire}`: an empty path"));
         }
-        self.check(&self.dir.join(p))
+        Ok(super::files::normal(&self.dir.join(p)))
+    }
+
+    /// A path from the wire placed under the root ([`place_wire`](Self::place_wire)), and its
+    /// real path if the file is there; `None` if it cannot be read here (missing), an error if
+    /// the path is refused or leads out of the root (a symlink).
+    pub fn find_wire(&self, wire: &str) -> Result<(PathBuf, Option<PathBuf>), String> {
+        let placed = self.place_wire(wire)?;
+        if placed.canonicalize().is_err() {
+            return Ok((placed, None));
+        }
+        let real = self.check(&placed)?;
+        Ok((placed, Some(real)))
     }
 
     /// How a file inside the root is named on the wire: its real path relative to the root.
@@ -138,6 +165,20 @@ mod tests {
             assert!(e.contains("outside") && e.contains("resolves to"), "{e}");
         }
         assert!(root.resolve_wire("").is_err());
+        assert!(root.place_wire("./.").is_err());
+        // Placing touches no disk: a missing file is placed, and found missing.
+        let placed = root.place_wire("new/./dir/f.obj").unwrap();
+        assert_eq!(placed, root.dir().join("new/dir/f.obj"));
+        assert_eq!(root.find_wire("new/dir/f.obj").unwrap(), (placed, None));
+        let (_, real) = root.find_wire("scenes/a.toml").unwrap();
+        assert_eq!(real.unwrap(), root.dir().join("scenes/a.toml"));
+        assert!(root.find_wire("../secret").unwrap_err().contains("`..`"));
+        #[cfg(unix)]
+        assert!(
+            root.find_wire("scenes/link")
+                .unwrap_err()
+                .contains("outside")
+        );
         assert!(
             root.resolve_wire("scenes/missing.toml")
                 .unwrap_err()
