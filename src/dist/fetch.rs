@@ -37,6 +37,8 @@ pub struct Link<'a, L: WorkerLink> {
     inbox: &'a Receiver<WorkerEvent>,
     /// The server said `Quit` (the render is over).
     pub quit: bool,
+    /// The link broke (the server closed it, or sent a bad frame): nothing more will come.
+    pub gone: bool,
 }
 
 impl<'a, L: WorkerLink> Link<'a, L> {
@@ -45,6 +47,7 @@ impl<'a, L: WorkerLink> Link<'a, L> {
             link,
             inbox,
             quit: false,
+            gone: false,
         }
     }
 }
@@ -61,7 +64,10 @@ impl<L: WorkerLink> Remote for Link<'_, L> {
                 Err("the server ended the render".into())
             }
             Ok(WorkerEvent::Server(m)) => Ok(m),
-            Ok(WorkerEvent::ServerGone(why)) => Err(why),
+            Ok(WorkerEvent::ServerGone(why)) => {
+                self.gone = true;
+                Err(why)
+            }
             Ok(WorkerEvent::Done(_) | WorkerEvent::Panicked(_)) => {
                 Err("a render thread spoke before rendering began".into())
             }

@@ -154,12 +154,20 @@ pub fn run_worker<L: WorkerLink>(
     };
     let mut server = Link::new(link, inbox);
     let loaded = source.load_from(&load, &mut server);
-    if server.quit {
+    let (quit, gone) = (server.quit, server.gone);
+    if quit {
         // The render ended while this worker was still fetching its files.
         return Ok(());
     }
     let scenery = match loaded {
         Ok(s) => s,
+        Err(reason) if gone => {
+            // Nothing more will come from the server: tell it why if it still listens.
+            let _ = link.send(&Message::Failed {
+                reason: reason.clone(),
+            });
+            return Err(WorkerError::Refused(reason));
+        }
         Err(reason) => {
             link.send(&Message::Failed {
                 reason: reason.clone(),

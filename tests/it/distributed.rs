@@ -213,7 +213,8 @@ fn a_worker_whose_files_differ_is_refused_and_the_file_named() {
     let mut args = SMALL.to_vec();
     args.extend(["-o", out.to_str().unwrap()]);
     let server = Server::start(&server_dir, "scenes/cornell.toml", &args);
-    let (ok, err) = finish(server.worker(&bad_dir, &["--threads", "1"]));
+    // With --no-fetch: a worker that fetches takes the server's version (tests/it/fetch.rs).
+    let (ok, err) = finish(server.worker(&bad_dir, &["--threads", "1", "--no-fetch"]));
     assert!(!ok, "the worker with different files rendered");
     assert!(
         err.contains("scenes/assets/cornell/large-box.obj") && err.contains("differs"),

@@ -16,6 +16,7 @@ mod distributed;
 mod emission_maps;
 mod error_tracking;
 mod faults;
+mod fetch;
 #[cfg(feature = "fuzzing")]
 mod fuzz_corpus;
 mod geometry;
