@@ -34,6 +34,7 @@ pub const TARGETS: &[(&str, Target)] = &[
     ("obj", obj),
     ("handshake", handshake),
     ("gltf", gltf),
+    ("receive", receive),
 ];
 
 /// Frame limit for the `frame` target: small, so oversized prefixes are exercised too.
@@ -62,6 +63,55 @@ pub fn message(data: &[u8]) {
     let again = Message::decode(&bytes).expect("a re-encoded message decodes");
     // Compare encodings, not messages: NaN pixel sums are not equal to themselves.
     assert_eq!(again.encode(), bytes, "round trip of {msg:?}");
+}
+
+/// The files the `receive` target's worker asks for: (index in `Load`, contents).
+pub const RECEIVED: [(u32, &[u8]); 3] = [
+    (1, b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
+    (4, b""),
+    (9, b"x"),
+];
+
+/// Most bytes the `receive` target's worker may store.
+const RECEIVE_BUDGET: u64 = 64;
+
+/// Feeds the frames of `data` to a worker's chunk checker as a server's answers to a fetch of
+/// [`RECEIVED`], in chunks of at most 16 bytes. Beyond never panicking: no more than the
+/// budget is taken, a chunk is taken only where the file's bytes so far left off, and a file
+/// is complete only with exactly its bytes.
+pub fn receive(data: &[u8]) {
+    use crate::dist::receive::{Receiving, Wanted};
+    use sha2::{Digest, Sha256};
+    let wanted = RECEIVED
+        .iter()
+        .map(|&(index, bytes)| Wanted {
+            index,
+            path: format!("f{index}"),
+            sha256: Sha256::digest(bytes).into(),
+        })
+        .collect();
+    let mut rx = Receiving::new(wanted, 16, RECEIVE_BUDGET);
+    let mut r = data;
+    let (mut file, mut bytes) = (0, Vec::new());
+    while let Ok((msg, _)) = frame::read_message(&mut r, FRAME_LIMIT) {
+        let Message::FileChunk(c) = msg else {
+            continue;
+        };
+        let Ok(taken) = rx.on_chunk(&c) else {
+            return;
+        };
+        assert_eq!((c.index, c.offset), (RECEIVED[file].0, bytes.len() as u64));
+        bytes.extend_from_slice(&c.bytes);
+        assert!(rx.received().0 <= RECEIVE_BUDGET, "past the budget");
+        if taken.last {
+            assert_eq!(
+                bytes, RECEIVED[file].1,
+                "file {file} completed with other bytes"
+            );
+            file += 1;
+            bytes.clear();
+        }
+    }
 }
 
 /// The camera that `scene_toml` pairs every fuzzed scene with.

@@ -45,10 +45,7 @@ impl Cache {
     /// The default folder: `$XDG_CACHE_HOME/distray`, else `$HOME/.cache/distray`, else
     /// (neither set, or not absolute) `.distray-cache` in the working directory.
     pub fn default_dir() -> PathBuf {
-        default_dir_from(
-            std::env::var_os("XDG_CACHE_HOME"),
-            std::env::var_os("HOME"),
-        )
+        default_dir_from(std::env::var_os("XDG_CACHE_HOME"), std::env::var_os("HOME"))
     }
 
     pub fn dir(&self) -> &Path {
@@ -126,8 +123,12 @@ impl Cache {
         sha256: &[u8; 32],
         write: impl FnOnce(&mut File) -> Result<(), String>,
     ) -> Result<PathBuf, String> {
-        create_private_dir(&self.dir)
-            .map_err(|e| format!("{}: cannot create the cache folder: {e}", self.dir.display()))?;
+        create_private_dir(&self.dir).map_err(|e| {
+            format!(
+                "{}: cannot create the cache folder: {e}",
+                self.dir.display()
+            )
+        })?;
         let entry = self.entry(sha256);
         let mut failed = None;
         crate::os::atomic::write_atomically_with(&entry, |f| {
@@ -214,8 +215,10 @@ mod tests {
     }
 
     fn put(c: &Cache, bytes: &[u8]) -> PathBuf {
-        c.store(&sha(bytes), |f| f.write_all(bytes).map_err(|e| e.to_string()))
-            .unwrap()
+        c.store(&sha(bytes), |f| {
+            f.write_all(bytes).map_err(|e| e.to_string())
+        })
+        .unwrap()
     }
 
     #[test]
@@ -289,10 +292,16 @@ mod tests {
     fn the_default_folder_follows_xdg_then_home() {
         let v = |s: &str| Some(std::ffi::OsString::from(s));
         let d = default_dir_from;
-        assert_eq!(d(v("/x/cache"), v("/home/u")), Path::new("/x/cache/distray"));
+        assert_eq!(
+            d(v("/x/cache"), v("/home/u")),
+            Path::new("/x/cache/distray")
+        );
         assert_eq!(d(None, v("/home/u")), Path::new("/home/u/.cache/distray"));
         // A relative or empty XDG_CACHE_HOME is ignored, as the XDG specification says.
-        assert_eq!(d(v("rel"), v("/home/u")), Path::new("/home/u/.cache/distray"));
+        assert_eq!(
+            d(v("rel"), v("/home/u")),
+            Path::new("/home/u/.cache/distray")
+        );
         assert_eq!(d(v(""), None), Path::new(".distray-cache"));
         assert_eq!(d(None, None), Path::new(".distray-cache"));
     }

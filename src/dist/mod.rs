@@ -47,9 +47,9 @@ mod validate;
 pub mod wire;
 pub mod worker;
 
+pub use fetch::Fetching;
 pub use passes::{StopRule, Stopped};
 pub use protocol::{Load, Message};
 pub use run::{render_local, render_local_workers};
 pub use server::{CheckpointPlan, ServeError, ServeOptions, serve};
-pub use fetch::Fetching;
 pub use worker::{FromCopies, FromDisk, Preloaded, WorkerError, run_worker};

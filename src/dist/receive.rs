@@ -238,22 +238,48 @@ mod tests {
     #[test]
     fn hostile_chunks_are_refused_with_the_file_named() {
         let cases: &[(&[FileChunk], &str)] = &[
-            (&[chunk(9, 0, 10, b"0123")], "file #9, which this worker did not ask for"),
-            (&[chunk(5, 0, 0, b"")], "`scenes/empty.mtl` (file #5) while `scenes/a.obj`"),
-            (&[chunk(2, 0, 10, b"01234")], "`scenes/a.obj`: a chunk of 5 bytes, more than the 4"),
+            (
+                &[chunk(9, 0, 10, b"0123")],
+                "file #9, which this worker did not ask for",
+            ),
+            (
+                &[chunk(5, 0, 0, b"")],
+                "`scenes/empty.mtl` (file #5) while `scenes/a.obj`",
+            ),
+            (
+                &[chunk(2, 0, 10, b"01234")],
+                "`scenes/a.obj`: a chunk of 5 bytes, more than the 4",
+            ),
             (&[chunk(2, 4, 10, b"0123")], "first chunk starts at byte 4"),
-            (&[chunk(2, 0, 10, b"0123"), chunk(2, 8, 10, b"89")], "at byte 8, where byte 4"),
-            (&[chunk(2, 0, 10, b"0123"), chunk(2, 4, 12, b"4567")], "changed from 10 to 12"),
+            (
+                &[chunk(2, 0, 10, b"0123"), chunk(2, 8, 10, b"89")],
+                "at byte 8, where byte 4",
+            ),
+            (
+                &[chunk(2, 0, 10, b"0123"), chunk(2, 4, 12, b"4567")],
+                "changed from 10 to 12",
+            ),
             // Past the size announced (a chunk built in memory: the decoder refuses it too).
             (&[chunk(2, 0, 3, b"0123")], "runs past the file's 3 bytes"),
             (
-                &[chunk(2, 0, 10, b"0123"), chunk(2, 4, 10, b"4567"), chunk(2, 8, 10, b"8")],
+                &[
+                    chunk(2, 0, 10, b"0123"),
+                    chunk(2, 4, 10, b"4567"),
+                    chunk(2, 8, 10, b"8"),
+                ],
                 "",
             ),
             (&[chunk(2, 0, 10, b"")], "an empty chunk at byte 0"),
-            (&[chunk(2, 0, 101, b"0123")], "101 bytes, more than the 100 this worker may"),
             (
-                &[chunk(2, 0, 10, b"0123"), chunk(2, 4, 10, b"4567"), chunk(2, 8, 10, b"8X")],
+                &[chunk(2, 0, 101, b"0123")],
+                "101 bytes, more than the 100 this worker may",
+            ),
+            (
+                &[
+                    chunk(2, 0, 10, b"0123"),
+                    chunk(2, 4, 10, b"4567"),
+                    chunk(2, 8, 10, b"8X"),
+                ],
                 "`scenes/a.obj`: the bytes received have sha256 ",
             ),
         ];

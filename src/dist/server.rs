@@ -15,8 +15,8 @@ use super::schedule::{Crew, Scheduler};
 use super::start::{Before, Start};
 pub use super::timeout::MIN_TASK_TIMEOUT;
 use super::timeout::TaskTimeout;
-use super::upload;
 use super::transport::{PeerId, Peers, ServerEvent, ServerTransport};
+use super::upload;
 pub use super::validate::MAX_WORKER_THREADS;
 use super::validate::{check_loaded, check_traced};
 use crate::image::diff::REL_MSE_EPSILON as REL_EPSILON;
@@ -539,7 +539,10 @@ impl<T: ServerTransport> Server<'_, T> {
             }
             Err(why) => {
                 let reason = format!("dropped by the server: {why}");
-                let _ = self.transport.peers().send(peer, &Message::Failed { reason });
+                let _ = self
+                    .transport
+                    .peers()
+                    .send(peer, &Message::Failed { reason });
                 self.drop_peer(peer, &why);
             }
         }

@@ -292,7 +292,13 @@ mod tests {
         let fx = fixture(&[("a.toml", b"scene"), ("big.ply", &big), ("empty.mtl", b"")]);
         let (mut up, mut out) = (None, Vec::new());
         let sent = answer(&fx, &mut up, fetch(vec![1, 2], 4096), &mut out).unwrap();
-        assert_eq!(sent, Sent { files: 0, bytes: 8192 });
+        assert_eq!(
+            sent,
+            Sent {
+                files: 0,
+                bytes: 8192
+            }
+        );
         assert_eq!(out.len(), WINDOW);
         let mut received = Vec::new();
         let mut i = 0;
@@ -316,7 +322,13 @@ mod tests {
         assert_eq!(out.len(), 4);
         assert!(matches!(&out[3], Message::FileChunk(c) if c.index == 2 && c.total == 0));
         assert!(up.as_ref().unwrap().is_done());
-        assert_eq!(up.as_ref().unwrap().total, Sent { files: 2, bytes: 10_000 });
+        assert_eq!(
+            up.as_ref().unwrap().total,
+            Sent {
+                files: 2,
+                bytes: 10_000
+            }
+        );
     }
 
     #[test]
@@ -339,9 +351,15 @@ mod tests {
             (vec![fetch(vec![0], 100)], "chunks of 100 bytes"),
             (vec![fetch(vec![], 4096)], "no file"),
             (vec![ack(0, 0)], "before any Fetch"),
-            (vec![fetch(vec![0], 4096), fetch(vec![0], 4096)], "a second Fetch"),
+            (
+                vec![fetch(vec![0], 4096), fetch(vec![0], 4096)],
+                "a second Fetch",
+            ),
             (vec![fetch(vec![0], 4096), ack(0, 5)], "not the next chunk"),
-            (vec![fetch(vec![0], 4096), ack(0, 0), ack(0, 0)], "not the next chunk"),
+            (
+                vec![fetch(vec![0], 4096), ack(0, 0), ack(0, 0)],
+                "not the next chunk",
+            ),
             (vec![Message::Quit], "unexpected Quit"),
         ] {
             let e = refused(msgs);
@@ -349,8 +367,15 @@ mod tests {
         }
         // A server that sends no files refuses any Fetch.
         let mut send = |_: &Message| Ok(());
-        let e = on_message(&mut None, None, &fx.load, "w", fetch(vec![0], 4096), &mut send)
-            .unwrap_err();
+        let e = on_message(
+            &mut None,
+            None,
+            &fx.load,
+            "w",
+            fetch(vec![0], 4096),
+            &mut send,
+        )
+        .unwrap_err();
         assert!(e.contains("sends none"), "{e}");
     }
 

@@ -27,7 +27,12 @@ fn fetch_render(
 ) -> (String, serde_json::Value) {
     let stats = out.with_extension("json");
     let mut args = SMALL.to_vec();
-    args.extend(["-o", out.to_str().unwrap(), "--stats", stats.to_str().unwrap()]);
+    args.extend([
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
     let server = Server::start(Path::new(ROOT), scene, &args);
     let mut flags = vec!["--threads", "2", "--cache", cache.to_str().unwrap()];
     flags.extend(extra);
@@ -45,8 +50,14 @@ fn summary(err: &str) -> (u64, u64, u64, u64) {
         .find(|l| l.contains(" fetched from "))
         .unwrap_or_else(|| panic!("no summary line: {err}"));
     let num = |after: &str| -> u64 {
-        let at = line.find(after).unwrap_or_else(|| panic!("{after}: {line}")) + after.len();
-        let digits: String = line[at..].chars().take_while(char::is_ascii_digit).collect();
+        let at = line
+            .find(after)
+            .unwrap_or_else(|| panic!("{after}: {line}"))
+            + after.len();
+        let digits: String = line[at..]
+            .chars()
+            .take_while(char::is_ascii_digit)
+            .collect();
         digits.parse().unwrap_or_else(|_| panic!("{after}: {line}"))
     };
     let before = |word: &str| -> u64 {
@@ -96,7 +107,10 @@ fn a_worker_in_an_empty_folder_fetches_the_scene_then_reuses_its_cache() {
         local_render(scene, &want);
         let first = d.path(&format!("{name}-first.png"));
         let (err, json) = fetch_render(scene, &first, &empty, &cache, &["--max-frame", frame]);
-        assert!(read(&first) == read(&want), "{scene}: the fetched render differs");
+        assert!(
+            read(&first) == read(&want),
+            "{scene}: the fetched render differs"
+        );
         let (fetched, cached, local, chunks) = summary(&err);
         assert_eq!((fetched, cached, local), (files, 0, 0), "{err}");
         assert_eq!(json["files_sent"], files, "{json}");
@@ -111,7 +125,10 @@ fn a_worker_in_an_empty_folder_fetches_the_scene_then_reuses_its_cache() {
         );
         let second = d.path(&format!("{name}-second.png"));
         let (err, json) = fetch_render(scene, &second, &empty, &cache, &[]);
-        assert!(read(&second) == read(&want), "{scene}: the cached render differs");
+        assert!(
+            read(&second) == read(&want),
+            "{scene}: the cached render differs"
+        );
         assert_eq!(summary(&err), (0, files, 0, 0), "{err}");
         assert_eq!(json["files_sent"], 0, "{json}");
         assert_eq!(json["file_bytes_sent"], 0, "{json}");
@@ -198,7 +215,10 @@ fn a_worker_whose_copy_differs_gets_the_servers_version() {
         .status()
         .unwrap();
     assert!(st.success());
-    assert!(read(&theirs) != read(&want), "the edited mesh renders the same");
+    assert!(
+        read(&theirs) != read(&want),
+        "the edited mesh renders the same"
+    );
     let out = d.path("tcp.png");
     let (err, json) = fetch_render(scene, &out, &mine, &cache, &[]);
     assert!(read(&out) == read(&want), "the render is not the server's");
@@ -215,7 +235,10 @@ fn a_worker_whose_copy_differs_gets_the_servers_version() {
     let server = Server::start(Path::new(ROOT), scene, &args);
     let (ok, err) = finish(server.worker(&mine, &["--no-fetch", "--cache", "/nonexistent"]));
     assert!(!ok, "--no-fetch fetched");
-    assert!(err.contains("large-box.obj") && err.contains("differs"), "{err}");
+    assert!(
+        err.contains("large-box.obj") && err.contains("differs"),
+        "{err}"
+    );
     let (served, _) = server.wait();
     assert!(!served);
 }
@@ -310,7 +333,11 @@ fn a_hostile_servers_chunks_and_paths_are_refused() {
         (
             "a chunk of a file not asked for",
             &[],
-            Box::new(|s, _| write_message(s, &chunk(7, 0, 4, b"abcd")).map(drop).unwrap()),
+            Box::new(|s, _| {
+                write_message(s, &chunk(7, 0, 4, b"abcd"))
+                    .map(drop)
+                    .unwrap()
+            }),
             "file #7, which this worker did not ask for",
         ),
         (
@@ -376,7 +403,10 @@ fn a_hostile_servers_chunks_and_paths_are_refused() {
         assert!(!ok, "{what}: the worker went on");
         assert!(!err.contains("panicked"), "{what}: {err}");
         assert!(err.contains(want), "{what}: {err}");
-        assert!(err.contains("from 127.0.0.1:"), "{what}: the server is not named: {err}");
+        assert!(
+            err.contains("from 127.0.0.1:"),
+            "{what}: the server is not named: {err}"
+        );
         match asked {
             Some(Message::Fetch(f)) => assert_eq!(f.files, [0, 1], "{what}"),
             m => panic!("{what}: {m:?}"),
@@ -398,6 +428,9 @@ fn a_hostile_servers_chunks_and_paths_are_refused() {
             err.contains("is refused") && err.contains(path),
             "{path}: {err}"
         );
-        assert!(matches!(asked, Some(Message::Failed { .. })), "{path}: {asked:?}");
+        assert!(
+            matches!(asked, Some(Message::Failed { .. })),
+            "{path}: {asked:?}"
+        );
     }
 }

@@ -4,9 +4,12 @@
 //! A panic in a target fails the test, naming the input.
 //!
 //! `cargo test --features fuzzing --test it -- --ignored fuzz_corpus::write_protocol_seeds` regenerates the
-//! protocol seeds (one encoded message of each kind) in `fuzz/corpus/{frame,message}/`.
+//! protocol seeds (one encoded message of each kind) in `fuzz/corpus/{frame,message}/`, and
+//! the chunk streams of `fuzz/corpus/receive/`.
 use distray::dist::frame::write_message;
-use distray::dist::protocol::{FileHash, Load, Loaded, Message, Task, TaskStats, Traced};
+use distray::dist::protocol::{
+    Fetch, FileChunk, FileHash, Load, Loaded, Message, Task, TaskStats, Traced,
+};
 use distray::fuzzing::TARGETS;
 use distray::render::{Rect, Settings};
 use distray::scene::desc::IntegratorKind;
@@ -196,6 +199,59 @@ fn one_of_each() -> Vec<(&'static str, Message)> {
                 reason: "scenes/cornell.toml: content differs".into(),
             },
         ),
+        (
+            "fetch",
+            Message::Fetch(Fetch {
+                max_chunk: 1 << 20,
+                files: vec![0, 3, 4],
+            }),
+        ),
+        ("file-chunk", chunk(3, 4096, 4101, b"tail\n")),
+        (
+            "chunk-ack",
+            Message::ChunkAck {
+                index: 3,
+                offset: 4096,
+            },
+        ),
+    ]
+}
+
+fn chunk(index: u32, offset: u64, total: u64, bytes: &[u8]) -> Message {
+    Message::FileChunk(FileChunk {
+        index,
+        offset,
+        total,
+        bytes: bytes.to_vec(),
+    })
+}
+
+/// Streams of chunks for the `receive` target: its files whole in chunks of up to 16 bytes,
+/// and the same with a fault (a byte changed, a file cut short, a chunk out of order).
+fn receive_seeds() -> Vec<(&'static str, Vec<Message>)> {
+    let mut whole = Vec::new();
+    for (index, bytes) in distray::fuzzing::RECEIVED {
+        let total = bytes.len() as u64;
+        if bytes.is_empty() {
+            whole.push(chunk(index, 0, 0, b""));
+        }
+        for (i, part) in bytes.chunks(16).enumerate() {
+            whole.push(chunk(index, 16 * i as u64, total, part));
+        }
+    }
+    let mut flipped = whole.clone();
+    if let Message::FileChunk(c) = &mut flipped[1] {
+        c.bytes[0] ^= 1;
+    }
+    let mut cut = whole.clone();
+    cut.remove(1);
+    let mut swapped = whole.clone();
+    swapped.swap(0, 1);
+    vec![
+        ("whole", whole),
+        ("flipped", flipped),
+        ("cut", cut),
+        ("swapped", swapped),
     ]
 }
 
@@ -220,4 +276,12 @@ fn write_protocol_seeds() {
     // A prefix over the limit, and a frame cut short.
     std::fs::write(frame.join("seed-oversized"), u32::MAX.to_be_bytes()).unwrap();
     std::fs::write(frame.join("seed-truncated"), &stream[..stream.len() - 5]).unwrap();
+    let receive = dir("receive");
+    for (name, msgs) in receive_seeds() {
+        let mut stream = Vec::new();
+        for m in &msgs {
+            write_message(&mut stream, m).unwrap();
+        }
+        std::fs::write(receive.join(format!("seed-{name}")), &stream).unwrap();
+    }
 }

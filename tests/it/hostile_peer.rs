@@ -1,6 +1,7 @@
 //! Hostile peers against a real `distray serve` rendering the Cornell box over loopback, while
 //! an honest worker renders: garbage, oversized and truncated frames, wrong tokens, a replayed
-//! handshake, an old protocol version, every message-validation case, 200 idle connections
+//! handshake, an old protocol version, every message-validation case (fetching files
+//! included), 200 idle connections
 //! and slowloris drips. The honest render must end byte-identical to a clean one, with the
 //! server's memory bounded.
 use crate::common;
@@ -8,7 +9,7 @@ use common::cli::ROOT;
 use common::{Server, distray_cmd, finish, temp_dir};
 use distray::dist::frame::{read_frame, read_message, write_frame, write_message};
 use distray::dist::handshake::{MAX_HANDSHAKE_FRAME, WorkerHandshake};
-use distray::dist::protocol::{Load, Loaded, Message, Task, Traced, VERSION};
+use distray::dist::protocol::{Fetch, Load, Loaded, Message, Task, Traced, VERSION};
 use distray::dist::token::Token;
 use distray::dist::worker::trace;
 use distray::scene::{Camera, load_scene};
@@ -283,6 +284,41 @@ fn hostile_peers_are_refused_while_honest_workers_render_the_same_bytes() {
     }));
     assert!(c.dropped(), "Loaded twice");
 
+    // Fetching: a file the scene does not have, an acknowledgement of a chunk never sent,
+    // and a Fetch once rendering.
+    let (mut c, ok, _) = Client::handshake(&addr, Some(&token()));
+    ok.unwrap();
+    let Message::Load(load) = c.message() else {
+        panic!("expected Load");
+    };
+    c.send(&Message::Fetch(Fetch {
+        max_chunk: 1 << 20,
+        files: vec![load.files.len() as u32],
+    }));
+    assert!(c.dropped(), "a Fetch of a file the scene does not have");
+    let (mut c, ok, _) = Client::handshake(&addr, Some(&token()));
+    ok.unwrap();
+    let _load = c.message();
+    c.send(&Message::Fetch(Fetch {
+        max_chunk: Fetch::MIN_CHUNK,
+        files: vec![0],
+    }));
+    match c.message() {
+        Message::FileChunk(first) => assert_eq!((first.index, first.offset), (0, 0)),
+        m => panic!("expected a chunk, got {m:?}"),
+    }
+    c.send(&Message::ChunkAck {
+        index: 0,
+        offset: 12345,
+    });
+    assert!(c.dropped(), "an acknowledgement of a chunk never sent");
+    let (mut c, _, _) = Client::join(&addr);
+    c.send(&Message::Fetch(Fetch {
+        max_chunk: 1 << 20,
+        files: vec![0],
+    }));
+    assert!(c.dropped(), "a Fetch once rendering");
+
     // A peer that claims a huge machine, to be handed the frame.
     let (mut c, ok, _) = Client::handshake(&addr, Some(&token()));
     ok.unwrap();
@@ -339,6 +375,9 @@ fn hostile_peers_are_refused_while_honest_workers_render_the_same_bytes() {
         "unexpected Trace message",
         "unexpected Loaded message",
         "claims 4294967295 render threads",
+        "but the scene has",
+        "which is not the next chunk it was sent",
+        "unexpected Fetch message",
     ] {
         assert!(log.contains(needle), "`{needle}` is not in the log:\n{log}");
     }
