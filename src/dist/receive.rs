@@ -141,7 +141,7 @@ impl Receiving {
                 })
             }
         };
-        let end = c.offset.checked_add(len).unwrap_or(u64::MAX);
+        let end = c.offset.saturating_add(len);
         if end > cur.total {
             return Err(format!(
                 "{name}: a chunk of {len} bytes at byte {} runs past the file's {} bytes",

@@ -117,7 +117,7 @@ fn a_worker_in_an_empty_folder_fetches_the_scene_then_reuses_its_cache() {
         let bytes = json["file_bytes_sent"].as_u64().unwrap();
         if scene == TEXTURED {
             // 1.16 MB in chunks of under 64 KiB.
-            assert!(bytes > 1_000_000 && chunks as u64 > bytes / 65536, "{err}");
+            assert!(bytes > 1_000_000 && chunks > bytes / 65536, "{err}");
         }
         assert!(
             std::fs::read_dir(&empty).unwrap().next().is_none(),
@@ -276,11 +276,8 @@ fn hostile_server(
     // After a Fetch: its acknowledgements, until it says why it stops. Then Quit.
     s.set_read_timeout(Some(std::time::Duration::from_secs(30)))
         .unwrap();
-    while fetched {
-        match read_message(&mut s, 1 << 20) {
-            Ok((Message::ChunkAck { .. }, _)) => {}
-            _ => break,
-        }
+    if fetched {
+        while let Ok((Message::ChunkAck { .. }, _)) = read_message(&mut s, 1 << 20) {}
     }
     let _ = write_message(&mut s, &Message::Quit);
     finish(worker)
