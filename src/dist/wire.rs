@@ -154,8 +154,10 @@ impl<'a> Reader<'a> {
         Ok(bytes
             .chunks_exact(6)
             .map(|c| {
-                let f =
-                    |i: usize| half::bf16::from_bits(u16::from_le_bytes([c[i], c[i + 1]])).to_f32();
+                // The upper half of the f32, bit for bit (NaN payloads too).
+                let f = |i: usize| {
+                    f32::from_bits(u32::from(u16::from_le_bytes([c[i], c[i + 1]])) << 16)
+                };
                 [f(0), f(2), f(4)]
             })
             .collect())
@@ -181,6 +183,12 @@ impl<'a> Reader<'a> {
 /// finite value saturates at bfloat16's largest instead of rounding to infinity. Values already
 /// rounded are kept exactly, so rounding at the source and again on the wire agree.
 pub fn bf16_bits(v: f32) -> u16 {
+    let bits = v.to_bits();
+    if bits & 0xffff == 0 {
+        // Already a bfloat16 (any NaN payload included): kept bit for bit, so that decoding
+        // and encoding again gives the same bytes.
+        return (bits >> 16) as u16;
+    }
     let b = half::bf16::from_f32(v);
     if b.is_infinite() && v.is_finite() {
         half::bf16::MAX.copysign(b).to_bits()
@@ -191,5 +199,5 @@ pub fn bf16_bits(v: f32) -> u16 {
 
 /// `v` rounded as [`bf16_bits`] does, as an `f32`.
 pub fn round_bf16(v: f32) -> f32 {
-    half::bf16::from_bits(bf16_bits(v)).to_f32()
+    f32::from_bits(u32::from(bf16_bits(v)) << 16)
 }
