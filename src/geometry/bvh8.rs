@@ -171,6 +171,8 @@ impl Bvh8 {
             self.traverse_in::<F, SORT>(&mut [(0, 0.0); 16], ray, tmax, leaf)
         } else if self.stack_size <= 32 {
             self.traverse_in::<F, SORT>(&mut [(0, 0.0); 32], ray, tmax, leaf)
+        } else if self.stack_size <= 64 {
+            self.traverse_in::<F, SORT>(&mut [(0, 0.0); 64], ray, tmax, leaf)
         } else if self.stack_size <= 256 {
             self.traverse_in::<F, SORT>(&mut [(0, 0.0); 256], ray, tmax, leaf)
         } else {

@@ -15,7 +15,42 @@ const SHADOW_EPSILON: f32 = 1e-4;
 /// light at infinity).
 #[inline]
 pub fn unoccluded(scene: &Scene, hit: &SurfaceHit, ls: &LightSample) -> bool {
-    let o = spawn_origin(hit.p, hit.ng, ls.wi);
+    unoccluded_from(scene, spawn_origin(hit.p, hit.ng, ls.wi), ls)
+}
+
+/// The two origins of shadow rays from one hit, one on each side of its surface, for a hit
+/// that sends many: [`spawn_origin`] for each direction, computed once.
+pub struct ShadowOrigins {
+    ng: Vec3,
+    front: Vec3,
+    back: Vec3,
+}
+
+impl ShadowOrigins {
+    #[inline]
+    pub fn new(hit: &SurfaceHit) -> Self {
+        ShadowOrigins {
+            ng: hit.ng,
+            front: offset_ray_origin(hit.p, hit.ng * 1.0),
+            back: offset_ray_origin(hit.p, hit.ng * -1.0),
+        }
+    }
+
+    /// [`unoccluded`], from the origin on the sample's side.
+    #[inline]
+    pub fn unoccluded(&self, scene: &Scene, ls: &LightSample) -> bool {
+        let o = if self.ng.dot(ls.wi) >= 0.0 {
+            self.front
+        } else {
+            self.back
+        };
+        unoccluded_from(scene, o, ls)
+    }
+}
+
+/// True when nothing blocks the segment from `o` to the light sample.
+#[inline(always)]
+fn unoccluded_from(scene: &Scene, o: Vec3, ls: &LightSample) -> bool {
     if ls.dist == f32::INFINITY {
         return !scene.occluded(&Ray::new(o, ls.wi, f32::INFINITY));
     }

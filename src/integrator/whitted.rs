@@ -8,10 +8,11 @@
 //! environment is seen by rays that leave the scene. A constant environment does not light
 //! diffuse surfaces; an environment map does, as a light in the list (its `samples`
 //! stratified as an area light's).
-use super::direct::{emitted, sides_agree, unoccluded};
+use super::direct::{ShadowOrigins, emitted, sides_agree};
 use super::{Counters, Scratch};
 use crate::geometry::Ray;
 use crate::light::Environment;
+use crate::light::lanes::LANES;
 use crate::math::Rgb;
 use crate::math::frame::Frame;
 use crate::math::offset::spawn_origin;
@@ -96,7 +97,8 @@ pub fn radiance(
     l
 }
 
-/// Direct light from every light, each with its own stratified sample count.
+/// Direct light from every light, each with its own stratified sample count, drawn
+/// [`LANES`] at a time (the same values, in the same order, as one at a time).
 fn direct_light(
     scene: &Scene,
     hit: &SurfaceHit,
@@ -107,29 +109,34 @@ fn direct_light(
     counters: &mut Counters,
 ) -> Rgb {
     let mat = scene.material_at(hit);
+    let origins = ShadowOrigins::new(hit);
     let mut sum = Rgb::ZERO;
     for light in &scene.lights {
         let n = light.whitted_samples();
         let grid = (n as f32).sqrt() as u32;
         let mut acc = Rgb::ZERO;
-        for s in 0..n {
-            let j = rng.uniform2();
-            let u = if s < grid * grid {
-                stratified(s, grid, j)
-            } else {
-                j
-            };
-            let Some(ls) = light.sample(hit.p, u) else {
-                continue;
-            };
-            let wi = frame.to_local(ls.wi);
-            let f = mat.eval(wo, wi);
-            if f == Rgb::ZERO || !sides_agree(hit.ng, wo_world, ls.wi, wo.z, wi.z) {
-                continue;
+        let mut u = [glam::Vec2::ZERO; LANES];
+        for first in (0..n).step_by(LANES) {
+            let count = (n - first).min(LANES as u32) as usize;
+            for (k, u) in u[..count].iter_mut().enumerate() {
+                let s = first + k as u32;
+                let j = rng.uniform2();
+                *u = if s < grid * grid {
+                    stratified(s, grid, j)
+                } else {
+                    j
+                };
             }
-            counters.rays += 1;
-            if unoccluded(scene, hit, &ls) {
-                acc += f * ls.li / ls.pdf;
+            for ls in light.sample_lanes(hit.p, &u[..count]).iter().flatten() {
+                let wi = frame.to_local(ls.wi);
+                let f = mat.eval(wo, wi);
+                if f == Rgb::ZERO || !sides_agree(hit.ng, wo_world, ls.wi, wo.z, wi.z) {
+                    continue;
+                }
+                counters.rays += 1;
+                if origins.unoccluded(scene, ls) {
+                    acc += f * ls.li / ls.pdf;
+                }
             }
         }
         sum += acc / n as f32;

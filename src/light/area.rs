@@ -141,7 +141,7 @@ impl AreaLight {
     /// A uniform point on the surface, its normal and (with `want_uv`, else zero) its UV as a
     /// ray hitting it there sees it.
     #[inline(always)]
-    fn sample_point(&self, u: Vec2, want_uv: bool) -> (Vec3, Vec3, Vec2) {
+    pub(super) fn sample_point(&self, u: Vec2, want_uv: bool) -> (Vec3, Vec3, Vec2) {
         match &self.shape {
             EmitterShape::Quad {
                 corner,

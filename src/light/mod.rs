@@ -13,6 +13,7 @@ pub mod distribution;
 pub mod distribution2d;
 pub mod environment;
 pub mod envmap;
+pub mod lanes;
 pub mod point;
 pub mod spot;
 
