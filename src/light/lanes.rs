@@ -207,9 +207,9 @@ mod tests {
                     // The square's edges too.
                     u[0] = Vec2::new(0.0, 1.0 - f32::EPSILON / 2.0);
                     let got = light.sample_lanes(p, &u[..len]);
-                    for k in 0..LANES {
+                    for (k, &got) in got.iter().enumerate() {
                         let want = u[..len].get(k).and_then(|&u| light.sample(p, u));
-                        assert!(same(got[k], want), "lane {k} of {len} at {p}");
+                        assert!(same(got, want), "lane {k} of {len} at {p}");
                     }
                 }
             }
