@@ -116,6 +116,7 @@ fn direct_light(
         let grid = (n as f32).sqrt() as u32;
         let mut acc = Rgb::ZERO;
         let mut u = [glam::Vec2::ZERO; LANES];
+        let mut samples = [None; LANES];
         for first in (0..n).step_by(LANES) {
             let count = (n - first).min(LANES as u32) as usize;
             for (k, u) in u[..count].iter_mut().enumerate() {
@@ -127,7 +128,8 @@ fn direct_light(
                     j
                 };
             }
-            for ls in light.sample_lanes(hit.p, &u[..count]).iter().flatten() {
+            light.sample_lanes(hit.p, &u[..count], &mut samples);
+            for ls in samples.iter().flatten() {
                 let wi = frame.to_local(ls.wi);
                 let f = mat.eval(wo, wi);
                 if f == Rgb::ZERO || !sides_agree(hit.ng, wo_world, ls.wi, wo.z, wi.z) {

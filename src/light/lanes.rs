@@ -15,14 +15,18 @@ use glam::{Vec2, Vec3};
 pub const LANES: usize = 8;
 
 impl Light {
-    /// `[sample(p_ref, u[0]), sample(p_ref, u[1]), …]` for up to [`LANES`] points `u`, `None`
-    /// past `u.len()`.
+    /// `out[k] = sample(p_ref, u[k])` for up to [`LANES`] points `u`, `None` past
+    /// `u.len()`.
     #[inline]
-    pub fn sample_lanes(&self, p_ref: Vec3, u: &[Vec2]) -> [Option<LightSample>; LANES] {
+    pub fn sample_lanes(&self, p_ref: Vec3, u: &[Vec2], out: &mut [Option<LightSample>; LANES]) {
         debug_assert!(u.len() <= LANES);
         match self {
-            Light::Area(l) => l.sample_lanes(p_ref, u),
-            _ => std::array::from_fn(|k| u.get(k).and_then(|&u| self.sample(p_ref, u))),
+            Light::Area(l) => l.sample_lanes(p_ref, u, out),
+            _ => {
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o = u.get(k).and_then(|&u| self.sample(p_ref, u));
+                }
+            }
         }
     }
 }
@@ -30,7 +34,7 @@ impl Light {
 impl AreaLight {
     /// [`AreaLight::sample`] for up to [`LANES`] points at once, by coordinate.
     #[inline]
-    fn sample_lanes(&self, p_ref: Vec3, u: &[Vec2]) -> [Option<LightSample>; LANES] {
+    fn sample_lanes(&self, p_ref: Vec3, u: &[Vec2], out: &mut [Option<LightSample>; LANES]) {
         let mut us = [Vec2::ZERO; LANES];
         us[..u.len()].copy_from_slice(u);
         let want_uv = self.has_map();
@@ -90,18 +94,19 @@ impl AreaLight {
             cos_l[k] = n[0][k] * -wi[0][k] + n[1][k] * -wi[1][k] + n[2][k] * -wi[2][k];
             pdf[k] = d2[k] / (cos_l[k].abs() * self.area);
         }
-        std::array::from_fn(|k| {
+        for (k, out) in out.iter_mut().enumerate() {
+            *out = None;
             if k >= u.len() || d2[k] <= 0.0 || d2[k].is_nan() {
-                return None;
+                continue;
             }
             let p = Vec3::new(p[0][k], p[1][k], p[2][k]);
             let n = Vec3::new(n[0][k], n[1][k], n[2][k]);
             let wi = Vec3::new(wi[0][k], wi[1][k], wi[2][k]);
             let li = self.emitted(n, -wi, uv[k], p);
             if li == crate::math::Rgb::ZERO || cos_l[k] == 0.0 || !pdf[k].is_finite() {
-                return None;
+                continue;
             }
-            Some(LightSample {
+            *out = Some(LightSample {
                 p,
                 n,
                 wi,
@@ -109,8 +114,8 @@ impl AreaLight {
                 li,
                 pdf: pdf[k],
                 delta: false,
-            })
-        })
+            });
+        }
     }
 }
 
@@ -206,7 +211,8 @@ mod tests {
                     }
                     // The square's edges too.
                     u[0] = Vec2::new(0.0, 1.0 - f32::EPSILON / 2.0);
-                    let got = light.sample_lanes(p, &u[..len]);
+                    let mut got = [None; LANES];
+                    light.sample_lanes(p, &u[..len], &mut got);
                     for (k, &got) in got.iter().enumerate() {
                         let want = u[..len].get(k).and_then(|&u| light.sample(p, u));
                         assert!(same(got, want), "lane {k} of {len} at {p}");
