@@ -49,7 +49,7 @@ impl ShadowOrigins {
 }
 
 /// True when nothing blocks the segment from `o` to the light sample.
-#[inline(always)]
+#[inline]
 fn unoccluded_from(scene: &Scene, o: Vec3, ls: &LightSample) -> bool {
     if ls.dist == f32::INFINITY {
         return !scene.occluded(&Ray::new(o, ls.wi, f32::INFINITY));
