@@ -11,8 +11,8 @@
 use super::direct::{ShadowOrigins, emitted, sides_agree};
 use super::{Counters, Scratch};
 use crate::geometry::Ray;
-use crate::light::Environment;
 use crate::light::lanes::LANES;
+use crate::light::{Environment, LightSample};
 use crate::math::Rgb;
 use crate::math::frame::Frame;
 use crate::math::offset::spawn_origin;
@@ -110,34 +110,48 @@ fn direct_light(
 ) -> Rgb {
     let mat = scene.material_at(hit);
     let origins = ShadowOrigins::new(hit);
+    // One sample's share, before the division by the light's sample count.
+    let mut contribution = |ls: &LightSample| {
+        let wi = frame.to_local(ls.wi);
+        let f = mat.eval(wo, wi);
+        if f == Rgb::ZERO || !sides_agree(hit.ng, wo_world, ls.wi, wo.z, wi.z) {
+            return Rgb::ZERO;
+        }
+        counters.rays += 1;
+        if origins.unoccluded(scene, ls) {
+            f * ls.li / ls.pdf
+        } else {
+            Rgb::ZERO
+        }
+    };
     let mut sum = Rgb::ZERO;
     for light in &scene.lights {
         let n = light.whitted_samples();
-        let grid = (n as f32).sqrt() as u32;
         let mut acc = Rgb::ZERO;
-        let mut u = [glam::Vec2::ZERO; LANES];
-        let mut samples = [None; LANES];
-        for first in (0..n).step_by(LANES) {
-            let count = (n - first).min(LANES as u32) as usize;
-            for (k, u) in u[..count].iter_mut().enumerate() {
-                let s = first + k as u32;
-                let j = rng.uniform2();
-                *u = if s < grid * grid {
-                    stratified(s, grid, j)
-                } else {
-                    j
-                };
+        if n == 1 {
+            // Point, spot and directional lights: one sample, no lanes.
+            let u = stratified(0, 1, rng.uniform2());
+            if let Some(ls) = light.sample(hit.p, u) {
+                acc += contribution(&ls);
             }
-            light.sample_lanes(hit.p, &u[..count], &mut samples);
-            for ls in samples.iter().flatten() {
-                let wi = frame.to_local(ls.wi);
-                let f = mat.eval(wo, wi);
-                if f == Rgb::ZERO || !sides_agree(hit.ng, wo_world, ls.wi, wo.z, wi.z) {
-                    continue;
+        } else {
+            let grid = (n as f32).sqrt() as u32;
+            let mut u = [glam::Vec2::ZERO; LANES];
+            let mut samples = [None; LANES];
+            for first in (0..n).step_by(LANES) {
+                let count = (n - first).min(LANES as u32) as usize;
+                for (k, u) in u[..count].iter_mut().enumerate() {
+                    let s = first + k as u32;
+                    let j = rng.uniform2();
+                    *u = if s < grid * grid {
+                        stratified(s, grid, j)
+                    } else {
+                        j
+                    };
                 }
-                counters.rays += 1;
-                if origins.unoccluded(scene, ls) {
-                    acc += f * ls.li / ls.pdf;
+                light.sample_lanes(hit.p, &u[..count], &mut samples);
+                for ls in samples.iter().flatten() {
+                    acc += contribution(ls);
                 }
             }
         }
