@@ -24,6 +24,8 @@
 //! - [`cli`] holds the command-line front end that the thin binary calls, and the `--stats`
 //!   report.
 #![forbid(unsafe_code)]
+// Unit tests may use std's transcendental functions as a reference (clippy.toml).
+#![cfg_attr(test, allow(clippy::disallowed_methods))]
 
 pub mod cli;
 pub mod dist;

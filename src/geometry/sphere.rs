@@ -117,13 +117,13 @@ pub fn transform_aabb(m: &Affine3A, b: &Aabb) -> Aabb {
 /// u = φ/2π counter-clockwise seen from +z, v = 1 at the +z pole and 0 at the −z pole.
 #[inline]
 pub fn uv_of(n_local: Vec3A) -> glam::Vec2 {
-    let phi = n_local.y.atan2(n_local.x);
+    let phi = libm::atan2f(n_local.y, n_local.x);
     let phi = if phi < 0.0 {
         phi + std::f32::consts::TAU
     } else {
         phi
     };
-    let theta = n_local.z.clamp(-1.0, 1.0).acos();
+    let theta = libm::acosf(n_local.z.clamp(-1.0, 1.0));
     glam::Vec2::new(
         phi / std::f32::consts::TAU,
         1.0 - theta / std::f32::consts::PI,

@@ -65,7 +65,7 @@ impl SpotLight {
                 outer.to_degrees()
             ));
         }
-        let (cos_inner, cos_outer) = (inner.cos(), outer.cos());
+        let (cos_inner, cos_outer) = (libm::cosf(inner), libm::cosf(outer));
         Ok(SpotLight {
             position,
             direction,

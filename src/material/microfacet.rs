@@ -174,7 +174,8 @@ impl Ggx {
         let phi = 2.0 * PI * u.x;
         let z = (1.0 - u.y) * (1.0 + wo_std.z) - wo_std.z;
         let sin_theta = (1.0 - z * z).clamp(0.0, 1.0).sqrt();
-        let c = Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), z);
+        let (sin_phi, cos_phi) = libm::sincosf(phi);
+        let c = Vec3::new(sin_theta * cos_phi, sin_theta * sin_phi, z);
         let h = c + wo_std;
         // Warp back to the ellipsoid configuration (normals scale by alpha in x, y).
         let wm = Vec3::new(h.x * a, h.y * a, h.z).try_normalize()?;

@@ -53,7 +53,8 @@ pub fn uniform_sphere(u: Vec2) -> Vec3 {
     let z = 1.0 - 2.0 * u.x;
     let r = (1.0 - z * z).max(0.0).sqrt();
     let phi = 2.0 * PI * u.y;
-    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    let (s, c) = libm::sincosf(phi);
+    Vec3::new(r * c, r * s, z)
 }
 
 /// Uniform point on a triangle as barycentrics `(b1, b2)` (Heitz 2019, low distortion).

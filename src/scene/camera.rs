@@ -148,7 +148,7 @@ fn perspective(desc: &CameraDesc, w: f32, h: f32) -> Result<(Vec2, Projection), 
     if !(desc.fov > 0.0 && desc.fov < 180.0) {
         return Err(format!("fov must be in (0, 180) degrees, not {}", desc.fov));
     }
-    let t = (desc.fov.to_radians() * 0.5).tan();
+    let t = libm::tanf(desc.fov.to_radians() * 0.5);
     let along_x = match desc.fov_axis {
         FovAxis::X => true,
         FovAxis::Y => false,

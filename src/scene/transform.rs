@@ -16,7 +16,7 @@ pub fn compose(ops: &[TransformOp]) -> Result<DAffine3, String> {
                 if a.length_squared() == 0.0 || !a.is_finite() {
                     return Err("rotate: the axis must be a non-zero vector".into());
                 }
-                DAffine3::from_axis_angle(a.normalize(), read_f64(*degrees).to_radians())
+                rotation(a.normalize(), read_f64(*degrees).to_radians())
             }
             TransformOp::Scale(ScaleArg::Uniform(s)) => {
                 DAffine3::from_scale(DVec3::splat(read_f64(*s)))
@@ -69,9 +69,42 @@ pub fn is_similarity(m: &Affine3A) -> bool {
         && c[1].dot(c[2]).abs() <= tol * l[0]
 }
 
+/// The rotation by `angle` radians about the unit vector `axis`: glam's
+/// `DAffine3::from_axis_angle`, term for term, with its sine and cosine from `libm` rather than
+/// the platform's (which differs between CPUs), so that every rank builds the same matrix.
+fn rotation(axis: DVec3, angle: f64) -> DAffine3 {
+    let (sin, cos) = libm::sincos(angle);
+    let (xsin, ysin, zsin) = (axis * sin).into();
+    let (x, y, z) = axis.into();
+    let (x2, y2, z2) = (axis * axis).into();
+    let omc = 1.0 - cos;
+    let xyomc = x * y * omc;
+    let xzomc = x * z * omc;
+    let yzomc = y * z * omc;
+    DAffine3::from_mat3(glam::DMat3::from_cols(
+        DVec3::new(x2 * omc + cos, xyomc + zsin, xzomc - ysin),
+        DVec3::new(xyomc - zsin, y2 * omc + cos, yzomc + xsin),
+        DVec3::new(xzomc + ysin, yzomc - xsin, z2 * omc + cos),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_rotation_is_glams_with_libms_sine_and_cosine() {
+        for (axis, degrees) in [
+            (DVec3::Y, 30.0f64),
+            (DVec3::new(1.0, 2.0, -0.5).normalize(), -117.25),
+            (DVec3::X, 90.0),
+            (DVec3::Z, 1e-9),
+        ] {
+            let a = rotation(axis, degrees.to_radians());
+            let b = DAffine3::from_axis_angle(axis, degrees.to_radians());
+            assert!(a.abs_diff_eq(b, 1e-15), "{axis} {degrees}: {a} vs {b}");
+        }
+    }
     use glam::DVec3 as Vec3;
 
     #[test]

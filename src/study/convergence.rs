@@ -157,7 +157,7 @@ pub fn log_log_slope(points: &[(f64, f64)]) -> Option<f64> {
     let p: Vec<(f64, f64)> = points
         .iter()
         .filter(|(x, y)| *x > 0.0 && *y > 0.0)
-        .map(|(x, y)| (x.ln(), y.ln()))
+        .map(|&(x, y)| (libm::log(x), libm::log(y)))
         .collect();
     if p.len() < 2 {
         return None;

@@ -193,7 +193,7 @@ impl Perlin {
         if !phase.is_finite() {
             return 0.5;
         }
-        (0.5 + 0.5 * phase.sin()).clamp(0.0, 1.0)
+        (0.5 + 0.5 * libm::sinf(phase)).clamp(0.0, 1.0)
     }
 
     /// Central-difference gradient of [`Perlin::noise`] with step `eps` on each axis, for bump

@@ -1,3 +1,5 @@
+// The tests may use std's transcendental functions (clippy.toml forbids them in the crate).
+#![allow(clippy::disallowed_methods)]
 //! The integration tests, built as one target: each file of this folder is a module, so the
 //! suite links once instead of once per file. Run one file's tests with a filter, e.g.
 //! `cargo test --profile ci --test it distributed::`.

@@ -90,7 +90,7 @@ impl EnvMap {
             .map(|y| {
                 let t0 = std::f64::consts::PI * y as f64 / h as f64;
                 let t1 = std::f64::consts::PI * (y + 1) as f64 / h as f64;
-                2.0 * std::f64::consts::PI / w as f64 * (t0.cos() - t1.cos())
+                2.0 * std::f64::consts::PI / w as f64 * (libm::cos(t0) - libm::cos(t1))
             })
             .collect();
         let texels = &image.pixels;
@@ -110,7 +110,7 @@ impl EnvMap {
             width: image.width,
             height: image.height,
             texels: image.pixels,
-            rotation: (r.sin() as f32, r.cos() as f32),
+            rotation: (libm::sin(r) as f32, libm::cos(r) as f32),
             dist,
             mean,
         })
@@ -149,8 +149,8 @@ impl EnvMap {
     pub fn sample(&self, u: Vec2) -> Option<EnvSample> {
         let dist = self.dist.as_ref()?;
         let ((x, y), p) = dist.sample(u);
-        let (sin_theta, cos_theta) = (PI * p.y).sin_cos();
-        let (sin_phi, cos_phi) = (2.0 * PI * p.x).sin_cos();
+        let (sin_theta, cos_theta) = libm::sincosf(PI * p.y);
+        let (sin_phi, cos_phi) = libm::sincosf(2.0 * PI * p.x);
         if sin_theta <= 0.0 {
             return None;
         }
@@ -198,10 +198,10 @@ impl EnvMap {
     /// The pixel that map direction `m` falls in (any length; NaN gives pixel (0, 0)).
     #[inline]
     fn pixel(&self, m: Vec3) -> (usize, usize) {
-        let u = m.x.atan2(-m.z) * (0.5 / PI);
+        let u = libm::atan2f(m.x, -m.z) * (0.5 / PI);
         let u = if u < 0.0 { u + 1.0 } else { u };
         let len = m.length();
-        let v = (m.y / len).clamp(-1.0, 1.0).acos() / PI;
+        let v = libm::acosf((m.y / len).clamp(-1.0, 1.0)) / PI;
         let x = ((u * self.width as f32) as usize).min(self.width as usize - 1);
         let y = ((v * self.height as f32) as usize).min(self.height as usize - 1);
         (x, y)

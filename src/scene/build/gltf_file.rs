@@ -153,7 +153,7 @@ fn own(
                 .ok_or("the file places no mesh: there is nothing to render")?;
             let centre = (lo + hi) * 0.5;
             let radius = ((hi - lo).length() * 0.5).max(1e-6);
-            let distance = radius / (FRAMING_FOV.to_radians() * 0.5).sin() * 1.05;
+            let distance = radius / libm::sin(FRAMING_FOV.to_radians() * 0.5) * 1.05;
             warnings.push(format!(
                 "{}: the file has no camera: a camera from the front, right and above (+z, +x, +y) frames its bounding box",
                 g.path.display()
