@@ -14,11 +14,16 @@ impl Assembly {
     /// The result of `task`, to come in `pieces` pieces.
     pub fn new(task: Task, pieces: usize) -> Self {
         let n = task.rect.pixel_count() as usize;
+        let zeros = || {
+            let mut v = super::recycle::take(n);
+            v.resize(n, [0.0; 3]);
+            v
+        };
         Assembly {
             traced: Traced {
                 task,
-                sum: vec![[0.0; 3]; n],
-                sum_sq: vec![[0.0; 3]; n],
+                sum: zeros(),
+                sum_sq: zeros(),
                 stats: TaskStats::default(),
             },
             left: pieces,
@@ -33,19 +38,25 @@ impl Assembly {
     /// Puts a render thread's tile of `piece` (a rectangle inside the task's) in place, with
     /// the thread seconds it took; the finished result once this was the last piece.
     pub fn put_tile(&mut self, piece: Rect, r: &TileResult, seconds: f64) -> Option<Traced> {
-        let n = r.pixels.len();
-        let (sum, sum_sq): (Vec<_>, Vec<_>) = r
-            .pixels
-            .iter()
-            .map(|p| (p.sum.map(|v| v as f32), p.sum_sq.map(wire_spread)))
-            .unzip();
-        debug_assert_eq!(n, piece.pixel_count() as usize);
+        debug_assert_eq!(r.pixels.len(), piece.pixel_count() as usize);
         let stats = TaskStats {
             rays: r.rays,
             busy_seconds: seconds,
             nan_samples: r.nan_samples,
         };
-        self.put(piece, &sum, &sum_sq, &stats)
+        // Rounded to the wire's precision straight into place.
+        let (task, w) = (self.traced.task.rect, piece.w as usize);
+        for (row, y) in (piece.y..piece.y + piece.h).enumerate() {
+            let at = ((y - task.y) * task.w + (piece.x - task.x)) as usize;
+            let src = &r.pixels[row * w..][..w];
+            for (d, p) in self.traced.sum[at..at + w].iter_mut().zip(src) {
+                *d = p.sum.map(|v| v as f32);
+            }
+            for (d, p) in self.traced.sum_sq[at..at + w].iter_mut().zip(src) {
+                *d = p.sum_sq.map(wire_spread);
+            }
+        }
+        self.finish_piece(&stats)
     }
 
     /// Puts a rank's result for `piece` in place (its sums already in the wire's precision);
@@ -68,6 +79,11 @@ impl Assembly {
             self.traced.sum[at..at + w].copy_from_slice(&sum[row * w..][..w]);
             self.traced.sum_sq[at..at + w].copy_from_slice(&sum_sq[row * w..][..w]);
         }
+        self.finish_piece(stats)
+    }
+
+    /// Counts a piece in; the finished result once it was the last.
+    fn finish_piece(&mut self, stats: &TaskStats) -> Option<Traced> {
         let st = &mut self.traced.stats;
         st.rays += stats.rays;
         st.nan_samples += stats.nan_samples;

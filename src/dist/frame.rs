@@ -20,11 +20,22 @@ pub enum FrameError {
 
 /// Writes one message as a frame with a single `write_all`, so TCP_NODELAY sends it at once.
 pub fn write_message(w: &mut impl Write, msg: &Message) -> io::Result<usize> {
+    write_message_with(w, msg, &mut Vec::new())
+}
+
+/// [`write_message`] through `buf` (emptied first), whose memory a sender of many large
+/// messages keeps.
+pub fn write_message_with(
+    w: &mut impl Write,
+    msg: &Message,
+    buf: &mut Vec<u8>,
+) -> io::Result<usize> {
     let len = msg.encoded_len();
-    let mut buf = Vec::with_capacity(4 + len);
+    buf.clear();
+    buf.reserve_exact(4 + len);
     buf.extend_from_slice(&(len as u32).to_be_bytes());
-    msg.encode_into(&mut buf);
-    w.write_all(&buf)?;
+    msg.encode_into(buf);
+    w.write_all(buf)?;
     Ok(buf.len())
 }
 
@@ -39,6 +50,19 @@ pub fn write_frame(w: &mut impl Write, payload: &[u8]) -> io::Result<usize> {
 
 /// Reads one frame's payload; `Closed` on a clean end of stream between frames.
 pub fn read_frame(r: &mut impl Read, limit: usize) -> Result<Vec<u8>, FrameError> {
+    let mut payload = Vec::new();
+    read_frame_into(r, limit, &mut payload)?;
+    Ok(payload)
+}
+
+/// [`read_frame`] into `payload` (emptied first), whose memory a reader of many frames keeps:
+/// a large result then lands in pages already mapped.
+pub fn read_frame_into(
+    r: &mut impl Read,
+    limit: usize,
+    payload: &mut Vec<u8>,
+) -> Result<(), FrameError> {
+    payload.clear();
     let mut header = [0u8; 4];
     let mut got = 0;
     while got < 4 {
@@ -58,13 +82,13 @@ pub fn read_frame(r: &mut impl Read, limit: usize) -> Result<Vec<u8>, FrameError
     // read straight into place instead of being copied at every doubling: the OS commits
     // pages only as bytes arrive, so a peer that announces much and sends little costs
     // address space, not memory.
-    let mut payload = Vec::with_capacity(len);
+    payload.reserve_exact(len);
     let mut chunk = r.take(len as u64);
-    let n = chunk.read_to_end(&mut payload)?;
+    let n = chunk.read_to_end(payload)?;
     if n < len {
         return Err(FrameError::Truncated { got: n, len });
     }
-    Ok(payload)
+    Ok(())
 }
 
 /// Reads and decodes one message.

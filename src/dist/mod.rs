@@ -32,6 +32,7 @@ mod peer;
 pub mod pieces;
 pub mod protocol;
 pub mod receive;
+pub mod recycle;
 pub mod relay;
 pub mod report;
 mod run;

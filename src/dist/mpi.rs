@@ -166,6 +166,7 @@ impl Mpi {
             quit: HashSet::new(),
             spin: spin_wait(),
             cpu_start: cpu_split(),
+            inbox: Vec::new(),
         }
     }
 
@@ -179,6 +180,7 @@ impl Mpi {
         MpiLink {
             world: &self.world,
             server: server as i32,
+            out: Vec::new(),
         }
     }
 
@@ -241,6 +243,20 @@ pub struct MpiServer<'a> {
     spin: bool,
     /// (process, main thread) CPU seconds when serving began.
     cpu_start: (f64, f64),
+    /// Where messages are received, kept from one to the next ([`receive_into`]).
+    inbox: Vec<u8>,
+}
+
+/// Receives a probed message into `buf`, which grows to the largest message and is kept, so
+/// that a large result lands in pages already mapped (a fresh vector per message cost a page
+/// fault every 4 KiB); returns the message's length.
+fn receive_into(msg: mpi::point_to_point::Message, status: Status, buf: &mut Vec<u8>) -> usize {
+    let n = status.count(u8::equivalent_datatype()).max(0) as usize;
+    if buf.len() < n {
+        buf.resize(n, 0);
+    }
+    msg.matched_receive_into(&mut buf[..n]);
+    n
 }
 
 fn cpu_split() -> (f64, f64) {
@@ -291,13 +307,13 @@ impl Peers for MpiServer<'_> {
                     None => return Ok(None),
                 }
             };
-            let (bytes, _) = (msg, status).matched_receive_vec::<u8>();
+            let n = receive_into(msg, status, &mut self.inbox);
             let peer = status.source_rank() as PeerId;
-            self.traffic.received += bytes.len() as u64;
+            self.traffic.received += n as u64;
             if self.dropped.contains(&peer) {
                 continue;
             }
-            return Ok(Some(match decode(&bytes, status) {
+            return Ok(Some(match decode(&self.inbox[..n], status) {
                 Ok(msg) => ServerEvent::Message { peer, msg },
                 Err(reason) => ServerEvent::Left { peer, reason },
             }));
@@ -329,6 +345,8 @@ pub struct MpiLink<'a> {
     world: &'a SimpleCommunicator,
     /// Its server's rank.
     server: i32,
+    /// The message being sent, kept from one to the next (a result is megabytes).
+    out: Vec<u8>,
 }
 
 impl MpiLink<'_> {
@@ -343,10 +361,11 @@ impl MpiLink<'_> {
 
 impl WorkerLink for MpiLink<'_> {
     fn send(&mut self, msg: &Message) -> Result<(), TransportError> {
-        let bytes = msg.encode();
+        self.out.clear();
+        msg.encode_into(&mut self.out);
         self.world
             .process_at_rank(self.server)
-            .send_with_tag(&bytes[..], msg.kind() as i32);
+            .send_with_tag(&self.out[..], msg.kind() as i32);
         Ok(())
     }
 

@@ -10,6 +10,7 @@ use super::checkpoint::{Checkpoint, CheckpointError, Checkpointer, Written};
 use super::passes::{PassRecord, StopRule};
 use super::peer::{InFlight, Peer};
 use super::protocol::{Load, Message, Traced};
+use super::recycle;
 use super::report::{DistReport, TaskRecord, WorkerStats};
 use super::schedule::{Crew, Scheduler};
 use super::start::{Before, Start};
@@ -19,13 +20,12 @@ use super::transport::{PeerId, Peers, ServerEvent, ServerTransport};
 use super::upload;
 pub use super::validate::MAX_WORKER_THREADS;
 use super::validate::{check_loaded, check_traced};
-use crate::image::diff::REL_MSE_EPSILON as REL_EPSILON;
 use crate::integrator::IntegratorKind;
 use crate::os::alloc::{self, OutOfMemory};
 use crate::os::host;
 use crate::render::Film;
-use crate::render::film::SpreadMerge;
 use crate::render::film::estimated_rel_mse;
+use crate::render::film::{LiveScale, SpreadMerge};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -499,7 +499,7 @@ impl<T: ServerTransport> Server<'_, T> {
                 p.stalled = false;
                 self.fill(peer);
             }
-            Message::Traced(t) => {
+            Message::Traced(mut t) => {
                 if let Err(why) = check_traced(p, &t) {
                     return self.drop_peer(peer, &why);
                 }
@@ -509,6 +509,8 @@ impl<T: ServerTransport> Server<'_, T> {
                 let busy = t.stats.busy_seconds.min(sent.elapsed().as_secs_f64());
                 self.task_timeout.observe(busy);
                 self.accept(peer, &t);
+                recycle::give(std::mem::take(&mut t.sum));
+                recycle::give(std::mem::take(&mut t.sum_sq));
                 self.fill(peer);
             }
             Message::Failed { reason } => {
@@ -550,28 +552,15 @@ impl<T: ServerTransport> Server<'_, T> {
 
     fn accept(&mut self, peer: PeerId, t: &Traced) {
         let (rect, spp) = (t.task.rect, t.task.samples.len() as u32);
-        self.film
-            .add_traced(rect, &t.sum, &t.sum_sq, self.spread_merge());
-        // The pixels done in this pass, and the live estimate over them as they now stand.
-        // A progress figure only: the quotients of `film::mean_and_variance` as products with
-        // the reciprocals, in a loop without branches, as the server does this for every pixel.
-        let spp_done = self.pass_ends[self.pass];
-        let inv_n = 1.0 / spp_done.max(1) as f64;
-        let inv_n2 = if spp_done < 2 { 0.0 } else { inv_n * inv_n };
-        let w = self.film.width as usize;
-        for y in rect.y as usize..(rect.y + rect.h) as usize {
-            let row = y * w + rect.x as usize..y * w + (rect.x + rect.w) as usize;
-            if !self.done.is_empty() {
-                self.done[row.clone()].fill(true);
+        // The live estimate over this pass's pixels as they now stand, a progress figure.
+        let live = LiveScale::new(self.pass_ends[self.pass]);
+        let merge = self.spread_merge();
+        self.live_rel += self.film.add_traced(rect, &t.sum, &t.sum_sq, merge, live);
+        if !self.done.is_empty() {
+            let w = self.film.width as usize;
+            for y in rect.y as usize..(rect.y + rect.h) as usize {
+                self.done[y * w + rect.x as usize..y * w + (rect.x + rect.w) as usize].fill(true);
             }
-            let mut rel = 0.0;
-            for px in &self.film.pixels[row] {
-                for c in 0..3 {
-                    let m = px.sum[c] * inv_n;
-                    rel += px.sum_sq[c].max(0.0) * inv_n2 / (m * m + REL_EPSILON);
-                }
-            }
-            self.live_rel += rel;
         }
         self.live_pixels += rect.pixel_count();
         let p = self.peers.get_mut(&peer).expect("the peer is known");

@@ -13,7 +13,10 @@
 //! server loop. A frame's length is checked against the limit before anything is allocated.
 //! A worker's reader queues at most [`MAX_QUEUED_CHUNKS`] bytes of file chunks for its main
 //! thread, so a server cannot fill the worker's memory with them either.
-use super::frame::{FrameError, read_frame, read_message, write_frame, write_message};
+use super::frame::{
+    FrameError, read_frame, read_frame_into, read_message, write_frame, write_message,
+    write_message_with,
+};
 use super::handshake::{MAX_HANDSHAKE_FRAME, ServerHandshake, WorkerHandshake};
 use super::hub::{Hub, HubEvent, PeerSender};
 use super::protocol::{DEFAULT_MAX_FRAME, Message};
@@ -303,6 +306,8 @@ fn read_loop(peer: PeerId, reader: Timed, tx: &Sender<HubEvent<TcpPeer>>, shared
     let cfg = &shared.config;
     let mut r = BufReader::with_capacity(1 << 16, reader);
     let mut last = host::thread_seconds();
+    // The frame buffer, kept from frame to frame (at most the largest frame this peer sent).
+    let mut frame = Vec::new();
     loop {
         r.get_mut().expire_in(None);
         let started = loop {
@@ -314,7 +319,9 @@ fn read_loop(peer: PeerId, reader: Timed, tx: &Sender<HubEvent<TcpPeer>>, shared
             }
         };
         r.get_mut().expire_in(Some(cfg.peer_timeout));
-        let result = started.and_then(|_| read_message(&mut r, cfg.max_frame));
+        let result = started
+            .and_then(|_| read_frame_into(&mut r, cfg.max_frame, &mut frame))
+            .and_then(|_| Ok((Message::decode(&frame)?, frame.len() + 4)));
         let now = host::thread_seconds();
         shared
             .helper_cpu_ns
@@ -387,6 +394,9 @@ impl Drop for TcpServer {
 pub struct TcpLink {
     stream: TcpStream,
     chunks: Arc<ChunkGate>,
+    /// The frame being sent, kept from message to message so that a large result is encoded
+    /// into pages already mapped.
+    out: Vec<u8>,
 }
 
 /// Most bytes of file chunks that the reader thread queues for the worker's main thread.
@@ -504,7 +514,11 @@ impl TcpLink {
                 }
             })
             .map_err(|e| format!("cannot start the reader thread: {e}"))?;
-        Ok(TcpLink { stream, chunks })
+        Ok(TcpLink {
+            stream,
+            chunks,
+            out: Vec::new(),
+        })
     }
 }
 
@@ -537,7 +551,7 @@ fn worker_handshake(
 
 impl WorkerLink for TcpLink {
     fn send(&mut self, msg: &Message) -> Result<(), TransportError> {
-        write_message(&mut self.stream, msg)?;
+        write_message_with(&mut self.stream, msg, &mut self.out)?;
         Ok(())
     }
 

@@ -136,13 +136,12 @@ impl<'a> Reader<'a> {
             n.checked_mul(12).ok_or(DecodeError::Invalid(what.into()))?,
             what,
         )?;
-        Ok(bytes
-            .chunks_exact(12)
-            .map(|c| {
-                let f = |i: usize| f32::from_le_bytes(c[i..i + 4].try_into().expect("4 bytes"));
-                [f(0), f(4), f(8)]
-            })
-            .collect())
+        let mut v = super::recycle::take(n);
+        v.extend(bytes.chunks_exact(12).map(|c| {
+            let f = |i: usize| f32::from_le_bytes(c[i..i + 4].try_into().expect("4 bytes"));
+            [f(0), f(4), f(8)]
+        }));
+        Ok(v)
     }
 
     /// Items written by [`Writer::bf16s`], as `f32`s (exactly the rounded values).
@@ -151,16 +150,14 @@ impl<'a> Reader<'a> {
             n.checked_mul(6).ok_or(DecodeError::Invalid(what.into()))?,
             what,
         )?;
-        Ok(bytes
-            .chunks_exact(6)
-            .map(|c| {
-                // The upper half of the f32, bit for bit (NaN payloads too).
-                let f = |i: usize| {
-                    f32::from_bits(u32::from(u16::from_le_bytes([c[i], c[i + 1]])) << 16)
-                };
-                [f(0), f(2), f(4)]
-            })
-            .collect())
+        let mut v = super::recycle::take(n);
+        v.extend(bytes.chunks_exact(6).map(|c| {
+            // The upper half of the f32, bit for bit (NaN payloads too).
+            let f =
+                |i: usize| f32::from_bits(u32::from(u16::from_le_bytes([c[i], c[i + 1]])) << 16);
+            [f(0), f(2), f(4)]
+        }));
+        Ok(v)
     }
 
     pub fn str(&mut self, what: &'static str) -> Result<String, DecodeError> {

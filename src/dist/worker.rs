@@ -222,7 +222,13 @@ fn serve_tasks<L: WorkerLink>(
             }
             WorkerEvent::Server(Message::Quit) => return Ok(()),
             WorkerEvent::Done(t) => {
-                if let Err(e) = link.send(&Message::Traced(t)) {
+                let msg = Message::Traced(t);
+                let sent = link.send(&msg);
+                if let Message::Traced(t) = msg {
+                    super::recycle::give(t.sum);
+                    super::recycle::give(t.sum_sq);
+                }
+                if let Err(e) = sent {
                     // The server may have finished and quit while this result was in flight.
                     return if quit_pending(inbox) {
                         Ok(())

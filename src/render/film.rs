@@ -116,6 +116,36 @@ pub fn batch_spread(s_e: f64, earlier: u32, s_l: f64, len: u32) -> f64 {
     d * d / (ne * nl)
 }
 
+/// The reciprocals a pixel's live relative error is computed with, at `n` samples a pixel:
+/// the quotients of [`mean_and_variance`] as products, summed over the channels (a progress
+/// figure, computed for every pixel the server merges, so without a division by `n`).
+#[derive(Clone, Copy, Debug)]
+pub struct LiveScale {
+    inv_n: f64,
+    inv_n2: f64,
+}
+
+impl LiveScale {
+    pub fn new(n: u32) -> Self {
+        let inv_n = 1.0 / n.max(1) as f64;
+        LiveScale {
+            inv_n,
+            inv_n2: if n < 2 { 0.0 } else { inv_n * inv_n },
+        }
+    }
+
+    /// The pixel's figure: Σ over channels of variance / (mean² + ε).
+    #[inline(always)]
+    fn of(self, px: &PixelSum) -> f64 {
+        let mut rel = 0.0;
+        for c in 0..3 {
+            let m = px.sum[c] * self.inv_n;
+            rel += px.sum_sq[c].max(0.0) * self.inv_n2 / (m * m + REL_MSE_EPSILON);
+        }
+        rel
+    }
+}
+
 /// A whole image of pixel sums.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
@@ -148,15 +178,19 @@ impl Film {
 
     /// Adds a task's sums as the wire carries them (f32, row-major in `rect`), its spreads
     /// merged as `merge` says. Every render path, local or distributed, goes through here, so
-    /// all give the same bits.
+    /// all give the same bits. Returns the sum of `live`'s figure over the merged pixels, taken
+    /// in the same pass (the server's progress estimate, which would otherwise read the
+    /// rectangle again).
     pub fn add_traced(
         &mut self,
         rect: Rect,
         sum: &[[f32; 3]],
         sum_sq: &[[f32; 3]],
         merge: SpreadMerge,
-    ) {
+        live: LiveScale,
+    ) -> f64 {
         let w = rect.w as usize;
+        let mut rel = 0.0;
         for y in 0..rect.h as usize {
             let row = (rect.y as usize + y) * self.width as usize + rect.x as usize;
             let dst = &mut self.pixels[row..row + w];
@@ -169,6 +203,7 @@ impl Film {
                             d.sum_sq[c] += q[c] as f64;
                             d.sum[c] += s[c] as f64;
                         }
+                        rel += live.of(d);
                     }
                 }
                 SpreadMerge::PassAgainstEarlier { earlier, len } => {
@@ -178,10 +213,12 @@ impl Film {
                             d.sum_sq[c] = batch_spread(d.sum[c], earlier, s, len);
                             d.sum[c] += s;
                         }
+                        rel += live.of(d);
                     }
                 }
             }
         }
+        rel
     }
 
     /// The mean of `spp` samples per pixel, or the error when memory is short: the render's
@@ -259,14 +296,31 @@ mod tests {
             h: 1,
         };
         let mut f = Film::new(2, 1).unwrap();
-        f.add_traced(rect, &[[4.0; 3]], &[[9.0; 3]], SpreadMerge::Add);
-        f.add_traced(rect, &[[1.0; 3]], &[[2.0; 3]], SpreadMerge::Add);
+        f.add_traced(
+            rect,
+            &[[4.0; 3]],
+            &[[9.0; 3]],
+            SpreadMerge::Add,
+            LiveScale::new(1),
+        );
+        let live = f.add_traced(
+            rect,
+            &[[1.0; 3]],
+            &[[2.0; 3]],
+            SpreadMerge::Add,
+            LiveScale::new(2),
+        );
+        // Mean 2.5, variance 11/4 a channel: 3 × 2.75 / (6.25 + ε).
+        assert!(
+            (live - 3.0 * 2.75 / (6.25 + REL_MSE_EPSILON)).abs() < 1e-12,
+            "{live}"
+        );
         assert_eq!(f.pixels[1].sum, [5.0; 3]);
         assert_eq!(f.pixels[1].sum_sq, [11.0; 3]);
         // Five samples summing to 5 (mean 1), then a pass of five summing to 10 (mean 2):
         // (10·5 − 5·5)² / 25 = 25, the variance of the sum of ten at a mean difference of 1.
         let merge = SpreadMerge::PassAgainstEarlier { earlier: 5, len: 5 };
-        f.add_traced(rect, &[[10.0; 3]], &[[7.0; 3]], merge);
+        f.add_traced(rect, &[[10.0; 3]], &[[7.0; 3]], merge, LiveScale::new(10));
         assert_eq!(f.pixels[1].sum, [15.0; 3]);
         assert_eq!(f.pixels[1].sum_sq, [25.0; 3]);
         assert_eq!(f.pixels[0], PixelSum::default());
