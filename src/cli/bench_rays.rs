@@ -43,12 +43,9 @@ pub fn run(a: BenchRaysArgs) -> Result<()> {
             .collect();
         let isa = crate::render::isa::current();
         let start = std::time::Instant::now();
-        let hits = isa.run(|| {
-            let mut hits = 0u64;
-            for (o, d) in &rays {
-                hits += mesh.intersect(*o, *d, f32::INFINITY).is_some() as u64;
-            }
-            hits
+        let hits = isa.run(Trace {
+            mesh: &mesh,
+            rays: &rays,
         });
         let s = start.elapsed().as_secs_f64();
         let kind = path.file_stem().and_then(|s| s.to_str()).unwrap_or("rays");
@@ -59,4 +56,22 @@ pub fn run(a: BenchRaysArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The timed loop, as the level's entry takes it: the rays that hit something.
+struct Trace<'a> {
+    mesh: &'a crate::geometry::Mesh,
+    rays: &'a [(Vec3A, Vec3A)],
+}
+
+impl crate::render::isa::Kernel for Trace<'_> {
+    type Output = u64;
+    #[inline(always)]
+    fn run(self) -> u64 {
+        let mut hits = 0u64;
+        for (o, d) in self.rays {
+            hits += self.mesh.intersect(*o, *d, f32::INFINITY).is_some() as u64;
+        }
+        hits
+    }
 }

@@ -5,8 +5,9 @@
 //! - `scalar`: the portable kernels that every target runs: triangle leaves tested one
 //!   triangle at a time, no `std::arch` type anywhere below the tile loop;
 //! - `sse2`: the x86-64 baseline, with four-triangle SIMD leaves ([`crate::geometry::tri_packet`]);
-//! - `avx2`: the same kernels compiled for x86-64-v3 (AVX2, VEX encodings, 256-bit node
-//!   tests), entered through `pulp`'s safe dispatch;
+//! - `avx2`: the same kernels compiled for x86-64-v3 (AVX2, VEX encodings), entered through
+//!   `pulp`'s safe dispatch; only what is inlined into the entry ([`Kernel`]) is compiled for
+//!   it, the rest runs the baseline's code;
 //! - `avx512`: the same for x86-64-v4 (AVX-512F/BW/CD/DQ/VL).
 //!
 //! No level uses fused multiply-add or reassociates: Rust never contracts `a * b + c` by
@@ -127,24 +128,46 @@ impl Isa {
         self != Isa::Scalar
     }
 
-    /// Runs `f` compiled for this level. `f` and what it calls must be inlined into it to be
-    /// compiled for the level; what is not inlined runs at the baseline, with the same results.
-    /// An unavailable level runs at the baseline (levels are checked where they are chosen).
+    /// Runs `kernel` compiled for this level. Its [`Kernel::run`] must be `#[inline(always)]`
+    /// and call only `#[inline(always)]` code to be compiled for the level: what is not
+    /// inlined into it runs at the baseline, with the same results. (A closure does not do:
+    /// the compiler inlines the kernel into the closure, and the closure, grown large, is then
+    /// called from the level's entry instead of being compiled inside it, so every level ran
+    /// the baseline's code.) An unavailable level runs at the baseline (levels are checked
+    /// where they are chosen).
     #[inline(always)]
-    pub fn run<R>(self, f: impl FnOnce() -> R) -> R {
+    pub fn run<K: Kernel>(self, kernel: K) -> K::Output {
         match self {
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => match pulp::x86::V4::try_new() {
-                Some(v4) => v4.vectorize(f),
-                None => f(),
+                Some(v4) => v4.vectorize(Entry(kernel)),
+                None => kernel.run(),
             },
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => match pulp::x86::V3::try_new() {
-                Some(v3) => v3.vectorize(f),
-                None => f(),
+                Some(v3) => v3.vectorize(Entry(kernel)),
+                None => kernel.run(),
             },
-            _ => f(),
+            _ => kernel.run(),
         }
+    }
+}
+
+/// Work to run at an instruction-set level ([`Isa::run`]).
+pub trait Kernel {
+    type Output;
+    /// The work; implementations mark it `#[inline(always)]`.
+    fn run(self) -> Self::Output;
+}
+
+/// A kernel as pulp's entry takes it, forwarding without a call of its own.
+struct Entry<K>(K);
+
+impl<K: Kernel> pulp::NullaryFnOnce for Entry<K> {
+    type Output = K::Output;
+    #[inline(always)]
+    fn call(self) -> K::Output {
+        self.0.run()
     }
 }
 
@@ -172,9 +195,17 @@ mod tests {
     fn scalar_is_always_there_and_best_is_available() {
         assert!(Isa::Scalar.is_available());
         assert!(Isa::best().is_available());
-        assert_eq!(Isa::Scalar.run(|| 41 + 1), 42);
+        struct Product(f32, f32);
+        impl Kernel for Product {
+            type Output = f32;
+            #[inline(always)]
+            fn run(self) -> f32 {
+                self.0 * self.1
+            }
+        }
+        assert_eq!(Isa::Scalar.run(Product(6.0, 7.0)), 42.0);
         for i in Isa::available() {
-            assert_eq!(i.run(|| 6 * 7), 42);
+            assert_eq!(i.run(Product(6.0, 7.0)), 42.0);
         }
     }
 }

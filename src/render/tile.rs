@@ -34,7 +34,40 @@ pub fn render_tile(
     samples: std::ops::Range<u32>,
     scratch: &mut Scratch,
 ) -> TileResult {
-    super::isa::current().run(|| render_tile_at(scene, camera, settings, rect, samples, scratch))
+    super::isa::current().run(Tile {
+        scene,
+        camera,
+        settings,
+        rect,
+        samples,
+        scratch,
+    })
+}
+
+/// [`render_tile`]'s arguments, as the level's entry takes them.
+struct Tile<'a> {
+    scene: &'a Scene,
+    camera: &'a Camera,
+    settings: &'a Settings,
+    rect: Rect,
+    samples: std::ops::Range<u32>,
+    scratch: &'a mut Scratch,
+}
+
+impl super::isa::Kernel for Tile<'_> {
+    type Output = TileResult;
+    #[inline(always)]
+    fn run(self) -> TileResult {
+        let Tile {
+            scene,
+            camera,
+            settings,
+            rect,
+            samples,
+            scratch,
+        } = self;
+        render_tile_at(scene, camera, settings, rect, samples, scratch)
+    }
 }
 
 /// [`render_tile`], inlined into each level's entry.
