@@ -33,6 +33,12 @@ pub fn give(v: Pixels) {
     POOL.give(v)
 }
 
+/// Gives back a result's two buffers once its pixels are merged or sent.
+pub fn give_traced(t: super::protocol::Traced) {
+    give(t.sum);
+    give(t.sum_sq);
+}
+
 impl Pool {
     fn take(&self, n: usize) -> Pixels {
         if n >= SMALLEST {

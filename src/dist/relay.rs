@@ -14,6 +14,7 @@
 use super::assembly::Assembly;
 use super::pieces;
 use super::protocol::{Loaded, Message, Task, Traced};
+use super::recycle;
 use super::transport::{PeerId, TransportError};
 use super::validate::check_answer;
 use crate::render::Rect;
@@ -165,10 +166,19 @@ impl Group {
                 RelayEvent::Member { peer, msg } if self.ready.contains_key(&peer) => match msg {
                     Ok(Message::Traced(r)) => match self.accept(&r, peer) {
                         Ok(Some(done)) => {
-                            t.send_top(&Message::Traced(Box::new(done)))?;
+                            recycle::give_traced(*r);
+                            let msg = Message::Traced(Box::new(done));
+                            let sent = t.send_top(&msg);
+                            if let Message::Traced(done) = msg {
+                                recycle::give_traced(*done);
+                            }
+                            sent?;
                             self.fill(t, peer)?;
                         }
-                        Ok(None) => self.fill(t, peer)?,
+                        Ok(None) => {
+                            recycle::give_traced(*r);
+                            self.fill(t, peer)?
+                        }
                         Err(why) => self.drop_member(t, peer, &why)?,
                     },
                     other => {

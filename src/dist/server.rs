@@ -499,7 +499,7 @@ impl<T: ServerTransport> Server<'_, T> {
                 p.stalled = false;
                 self.fill(peer);
             }
-            Message::Traced(mut t) => {
+            Message::Traced(t) => {
                 if let Err(why) = check_traced(p, &t) {
                     return self.drop_peer(peer, &why);
                 }
@@ -509,8 +509,7 @@ impl<T: ServerTransport> Server<'_, T> {
                 let busy = t.stats.busy_seconds.min(sent.elapsed().as_secs_f64());
                 self.task_timeout.observe(busy);
                 self.accept(peer, &t);
-                recycle::give(std::mem::take(&mut t.sum));
-                recycle::give(std::mem::take(&mut t.sum_sq));
+                recycle::give_traced(*t);
                 self.fill(peer);
             }
             Message::Failed { reason } => {

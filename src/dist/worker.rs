@@ -225,8 +225,7 @@ fn serve_tasks<L: WorkerLink>(
                 let msg = Message::Traced(t);
                 let sent = link.send(&msg);
                 if let Message::Traced(t) = msg {
-                    super::recycle::give(t.sum);
-                    super::recycle::give(t.sum_sq);
+                    super::recycle::give_traced(*t);
                 }
                 if let Err(e) = sent {
                     // The server may have finished and quit while this result was in flight.
