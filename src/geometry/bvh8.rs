@@ -167,16 +167,18 @@ impl Bvh8 {
         if self.nodes.is_empty() {
             return;
         }
-        if self.stack_size <= 16 {
+        // Eight entries of room above the bound: a node's children are copied as a whole.
+        let need = self.stack_size + 8;
+        if need <= 16 {
             self.traverse_in::<F, SORT>(&mut [(0, 0.0); 16], ray, tmax, leaf)
-        } else if self.stack_size <= 32 {
+        } else if need <= 32 {
             self.traverse_in::<F, SORT>(&mut [(0, 0.0); 32], ray, tmax, leaf)
-        } else if self.stack_size <= 64 {
+        } else if need <= 64 {
             self.traverse_in::<F, SORT>(&mut [(0, 0.0); 64], ray, tmax, leaf)
-        } else if self.stack_size <= 256 {
+        } else if need <= 256 {
             self.traverse_in::<F, SORT>(&mut [(0, 0.0); 256], ray, tmax, leaf)
         } else {
-            let mut stack = vec![(0, 0.0); self.stack_size];
+            let mut stack = vec![(0, 0.0); need];
             self.traverse_in::<F, SORT>(&mut stack, ray, tmax, leaf)
         }
     }
@@ -229,7 +231,9 @@ impl Bvh8 {
                             order[j] = item;
                             n += 1;
                         }
-                        stack[sp..sp + n - 1].copy_from_slice(&order[..n - 1]);
+                        // All eight copied, a fixed-size move rather than a call of
+                        // `memcpy`; only the first `n - 1` count (the stack has room for 8).
+                        stack[sp..sp + 8].copy_from_slice(&order);
                         sp += n - 1;
                         current = order[n - 1].0;
                         continue;
