@@ -5,7 +5,8 @@
 # the workers' cost is nearly nothing and the render's speed is that of the server and the
 # transport: encoding, the wire, decoding, checking each result and adding it to the film.
 # Two 1-thread workers, over TCP and over MPI (mpirun -np 3), side by side in one run.
-# Target: 20 M pixels/s or more.
+# Targets: 20 M pixels/s or more (issue 2), 50 M (issue 17; not met on the 2-core VM, where
+# the server and both workers share the cores: docs/scaling.md).
 #
 # Usage: scripts/bench-capacity.sh [--size WxH] [--spp N] [--repeats N]
 #   defaults: 4096x4096 at 1 spp, 3 repeats (median reported).
